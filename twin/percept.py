@@ -64,7 +64,6 @@ class SceneView:
         right_holding: a fruit is grasped by the right hand.
         button_light: the button's light is on.
         fruit_on_centre_spot: the perceived fruit lies on a table-centre spot (world-specific predicate).
-        fruit_on_scale_side: the perceived fruit lies on the same side as the scale (angle product > 0).
     """
 
     fruit: FruitView | None

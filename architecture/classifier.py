@@ -1,0 +1,494 @@
+"""The perceptual-class MLP (10-128-64-32-1) and a numpy bank that trains and evaluates many of them.
+
+Reference: ``ANNSpace`` of the e-MDB code (``reference-architecture.md`` section 3): Keras ``Sequential``
+Dense 128/64/32 ReLU, Dense 1 sigmoid, Adam (lr 1e-3), binary cross-entropy with class weights, 50 epochs of
+shuffled mini-batches of 50, warm-started forever. Speed design: ``perceptual-class-speed.md`` (numpy with manual
+backprop, Adam on one flat row per classifier, all classifiers stacked in one array, one thread, denormals flushed).
+
+* :class:`PerceptualMLP` is the model's definition and file format (torch); it is used to save and load weights
+  and to check the numpy kernel against torch autograd in the tests.
+* :class:`ClassifierBank` holds every classifier's weights in one ``(capacity, n_params)`` float32 array. Row
+  layout per layer: the Keras kernel ``(in, out)`` row-major, then the bias ``(out,)``.
+
+Numerical choices (see the module docstrings' notes in the report / ``docs/fidelity.md``):
+
+* Adam follows ``torch.optim.Adam`` (``denom = sqrt(v) / sqrt(1 - beta2^t) + eps``) with Keras' default
+  ``eps = 1e-7``; Keras adds eps to ``sqrt(v_hat)`` in the same way up to the factor placement, a difference far
+  below float32 training noise.
+* The loss is weighted BCE computed from logits (gradient ``w * (sigmoid(z) - y) / B``), mean over the batch as
+  Keras' ``sum_over_batch_size``. tf.keras 2.x also recovers the logits from a sigmoid output, so its clipping of
+  probabilities to ``[1e-7, 1 - 1e-7]`` only matters for Keras 3 / the reported loss value, which we never use.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from architecture import runtime
+
+FloatArray = np.ndarray
+
+
+class ClassifierConfigError(ValueError):
+    """A classifier or perceptual-class configuration value is invalid (names the field, value and range)."""
+
+
+def _check_positive_number(name: str, value: object, *, upper_exclusive: float | None = None) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
+        raise ClassifierConfigError(f"{name}={value!r}: expected a finite number")
+    if value <= 0:
+        raise ClassifierConfigError(f"{name}={value!r}: must be > 0")
+    if upper_exclusive is not None and value >= upper_exclusive:
+        raise ClassifierConfigError(f"{name}={value!r}: must be < {upper_exclusive}")
+
+
+def _check_positive_int(name: str, value: object) -> None:
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ClassifierConfigError(f"{name}={value!r}: expected an integer >= 1")
+
+
+@dataclass(frozen=True)
+class ClassifierConfig:
+    """Network shape and training schedule of one perceptual classifier (reference values as defaults).
+
+    Attributes:
+        layer_sizes: widths from input to output; hidden layers use ReLU, the single output a sigmoid.
+        learning_rate: Adam step size (Keras default 1e-3).
+        beta1: Adam first-moment decay.
+        beta2: Adam second-moment decay.
+        eps: Adam epsilon; 1e-7 is the Keras default (torch's default is 1e-8).
+        epochs: epochs per training call (reference: 50).
+        batch_size: mini-batch size; the last batch of an epoch is smaller when it does not divide the window.
+        window: the number of most recent stored samples a training call uses (reference: 400).
+        early_stopping: stop a training call after the first epoch at which no window sample would trigger
+            training any more (margin criterion of ``perceptual-class-speed.md`` 2e). Off in the reference.
+        early_stopping_margin: the trigger margin used by that criterion (the class store's ``train_margin``).
+    """
+
+    layer_sizes: tuple[int, ...] = (10, 128, 64, 32, 1)
+    learning_rate: float = 1e-3
+    beta1: float = 0.9
+    beta2: float = 0.999
+    eps: float = 1e-7
+    epochs: int = 50
+    batch_size: int = 50
+    window: int = 400
+    early_stopping: bool = False
+    early_stopping_margin: float = 0.4
+
+    def __post_init__(self) -> None:
+        sizes = self.layer_sizes
+        if not isinstance(sizes, tuple) or len(sizes) < 2:
+            raise ClassifierConfigError(f"layer_sizes={sizes!r}: expected a tuple of at least 2 layer widths")
+        for index, width in enumerate(sizes):
+            _check_positive_int(f"layer_sizes[{index}]", width)
+        if sizes[-1] != 1:
+            raise ClassifierConfigError(f"layer_sizes={sizes!r}: the output layer must have width 1")
+        _check_positive_number("learning_rate", self.learning_rate)
+        _check_positive_number("beta1", self.beta1, upper_exclusive=1.0)
+        _check_positive_number("beta2", self.beta2, upper_exclusive=1.0)
+        _check_positive_number("eps", self.eps)
+        _check_positive_int("epochs", self.epochs)
+        _check_positive_int("batch_size", self.batch_size)
+        _check_positive_int("window", self.window)
+        if not isinstance(self.early_stopping, bool):
+            raise ClassifierConfigError(f"early_stopping={self.early_stopping!r}: expected a bool")
+        _check_positive_number("early_stopping_margin", self.early_stopping_margin, upper_exclusive=2.0)
+
+    @property
+    def n_params(self) -> int:
+        """Number of trainable parameters of one classifier (11,777 for the reference shape)."""
+        return sum(a * b + b for a, b in zip(self.layer_sizes[:-1], self.layer_sizes[1:], strict=True))
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain-type dict of the fields (``layer_sizes`` as a list), for files."""
+        values = dataclasses.asdict(self)
+        values["layer_sizes"] = list(self.layer_sizes)
+        return values
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> ClassifierConfig:
+        """Inverse of :meth:`to_dict`."""
+        fields = dict(values)
+        fields["layer_sizes"] = tuple(int(w) for w in fields["layer_sizes"])
+        return cls(**fields)
+
+
+class PerceptualMLP(torch.nn.Module):
+    """The perceptual classifier as a torch module: Linear+ReLU hidden layers, one sigmoid output.
+
+    Its ``state_dict`` keys are ``layers.<k>.weight`` (shape ``(out, in)``) and ``layers.<k>.bias``; the bank
+    file stores one such dict per classifier.
+    """
+
+    def __init__(self, layer_sizes: tuple[int, ...] = ClassifierConfig.layer_sizes) -> None:
+        super().__init__()
+        self.layers = torch.nn.ModuleList(
+            torch.nn.Linear(a, b) for a, b in zip(layer_sizes[:-1], layer_sizes[1:], strict=True))
+
+    def logits(self, x: torch.Tensor) -> torch.Tensor:
+        """Pre-sigmoid output, shape ``(m,)`` for input ``(m, in)``."""
+        for index, layer in enumerate(self.layers):
+            x = layer(x)
+            if index < len(self.layers) - 1:
+                x = torch.relu(x)
+        return x.squeeze(-1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        """Class probability, shape ``(m,)`` for input ``(m, in)``."""
+        return torch.sigmoid(self.logits(x))
+
+
+def sigmoid(z: FloatArray) -> FloatArray:
+    """Overflow-free logistic function, float64 result."""
+    z64 = np.asarray(z, dtype=np.float64)
+    e = np.exp(-np.abs(z64))
+    return np.where(z64 >= 0.0, 1.0 / (1.0 + e), e / (1.0 + e))
+
+
+class _LayerLayout:
+    """Offsets of each layer's kernel and bias inside one classifier's flat parameter row."""
+
+    def __init__(self, layer_sizes: tuple[int, ...]) -> None:
+        self.shapes: list[tuple[int, int]] = list(zip(layer_sizes[:-1], layer_sizes[1:], strict=True))
+        self.kernel: list[slice] = []
+        self.bias: list[slice] = []
+        offset = 0
+        for fan_in, fan_out in self.shapes:
+            self.kernel.append(slice(offset, offset + fan_in * fan_out))
+            offset += fan_in * fan_out
+            self.bias.append(slice(offset, offset + fan_out))
+            offset += fan_out
+        self.n_params = offset
+
+    def row_views(self, row: FloatArray) -> tuple[list[FloatArray], list[FloatArray]]:
+        """Kernel ``(in, out)`` and bias ``(out,)`` views into one flat row."""
+        kernels = [row[k].reshape(shape) for k, shape in zip(self.kernel, self.shapes, strict=True)]
+        biases = [row[b] for b in self.bias]
+        return kernels, biases
+
+    def stacked_views(self, rows: FloatArray) -> tuple[list[FloatArray], list[FloatArray]]:
+        """Kernel ``(n, in, out)`` and bias ``(n, out)`` views into a ``(n, n_params)`` array."""
+        n = rows.shape[0]
+        kernels = [rows[:, k].reshape(n, *shape) for k, shape in zip(self.kernel, self.shapes, strict=True)]
+        biases = [rows[:, b] for b in self.bias]
+        for view in kernels:
+            if not np.shares_memory(view, rows):
+                raise AssertionError("stacked kernel view is a copy")  # cannot happen for C-ordered rows
+        return kernels, biases
+
+
+class _Workspace:
+    """Preallocated activations and gradient buffers for one mini-batch size."""
+
+    def __init__(self, shapes: list[tuple[int, int]], batch: int) -> None:
+        self.act = [np.empty((batch, fan_out), dtype=np.float32) for _, fan_out in shapes]
+        self.delta = [np.empty((batch, fan_out), dtype=np.float32) for _, fan_out in shapes]
+        self.mask = [np.empty((batch, fan_out), dtype=bool) for _, fan_out in shapes]
+
+
+class ClassifierBank:
+    """Weights, Adam state and step counts of many perceptual classifiers in stacked float32 arrays.
+
+    Slots are allocated one at a time; capacity doubles when full. Creating a bank calls
+    :func:`architecture.runtime.configure_torch` (one thread, denormals flushed, which also speeds up numpy).
+    """
+
+    FORMAT = "emdb.classifier_bank.v1"
+
+    def __init__(self, config: ClassifierConfig | None = None, initial_capacity: int = 32) -> None:
+        runtime.configure_torch()
+        _check_positive_int("initial_capacity", initial_capacity)
+        self.config = config if config is not None else ClassifierConfig()
+        self._layout = _LayerLayout(self.config.layer_sizes)
+        self._n = 0
+        self._allocate_arrays(initial_capacity)
+        self._workspaces: dict[int, _Workspace] = {}
+        self._grad = np.zeros(self._layout.n_params, dtype=np.float32)
+        self._grad_kernels, self._grad_biases = self._layout.row_views(self._grad)
+        self._tmp = np.empty(self._layout.n_params, dtype=np.float32)
+
+    # ----------------------------------------------------------------- storage
+    def _allocate_arrays(self, capacity: int) -> None:
+        p = self._layout.n_params
+        self._params = np.zeros((capacity, p), dtype=np.float32)
+        self._adam_m = np.zeros((capacity, p), dtype=np.float32)
+        self._adam_v = np.zeros((capacity, p), dtype=np.float32)
+        self._steps = np.zeros(capacity, dtype=np.int64)
+        self._kernels, self._biases = self._layout.stacked_views(self._params)
+
+    def _grow(self) -> None:
+        old = (self._params, self._adam_m, self._adam_v, self._steps)
+        self._allocate_arrays(2 * self._params.shape[0])
+        for new_array, old_array in zip((self._params, self._adam_m, self._adam_v, self._steps), old, strict=True):
+            new_array[: self._n] = old_array[: self._n]
+
+    @property
+    def n(self) -> int:
+        """Number of allocated classifiers (slots ``0 .. n-1``)."""
+        return self._n
+
+    @property
+    def capacity(self) -> int:
+        """Slots available before the arrays are doubled."""
+        return int(self._params.shape[0])
+
+    def steps(self, slot: int) -> int:
+        """Adam steps taken so far by one classifier."""
+        self._check_slot(slot)
+        return int(self._steps[slot])
+
+    def _check_slot(self, slot: int) -> None:
+        if not 0 <= slot < self._n:
+            raise IndexError(f"classifier slot {slot} is not allocated (bank holds {self._n})")
+
+    def allocate(self, rng: np.random.Generator) -> int:
+        """Adds one classifier with Keras' default initialisation and returns its slot.
+
+        Kernels are Glorot-uniform (``U(-l, l)``, ``l = sqrt(6 / (fan_in + fan_out))``) drawn from ``rng``
+        layer by layer; biases, Adam moments and the step count start at zero.
+        """
+        if self._n == self.capacity:
+            self._grow()
+        slot = self._n
+        self._n += 1
+        row = self._params[slot]
+        row[:] = 0.0
+        kernels, _ = self._layout.row_views(row)
+        for kernel, (fan_in, fan_out) in zip(kernels, self._layout.shapes, strict=True):
+            limit = math.sqrt(6.0 / (fan_in + fan_out))
+            kernel[:] = rng.uniform(-limit, limit, size=(fan_in, fan_out)).astype(np.float32)
+        self._adam_m[slot] = 0.0
+        self._adam_v[slot] = 0.0
+        self._steps[slot] = 0
+        return slot
+
+    # --------------------------------------------------------------- inference
+    def logits_all(self, x: FloatArray) -> FloatArray:
+        """Logits of every allocated classifier on one point ``x`` (shape ``(in,)``), shape ``(n,)``, float32."""
+        n = self._n
+        h = np.matmul(np.asarray(x, dtype=np.float32), self._kernels[0][:n])  # (n, 128)
+        h += self._biases[0][:n]
+        last = len(self._kernels) - 1
+        for index in range(1, last + 1):
+            np.maximum(h, 0.0, out=h)
+            h = np.matmul(h[:, None, :], self._kernels[index][:n])[:, 0, :]
+            h += self._biases[index][:n]
+        result: FloatArray = h[:, 0]
+        return result
+
+    def prob_all(self, x: FloatArray) -> FloatArray:
+        """Sigmoid outputs of every allocated classifier on one point, shape ``(n,)``, float64."""
+        return sigmoid(self.logits_all(x))
+
+    def _forward(self, slot: int, x32: FloatArray) -> FloatArray:
+        kernels, biases = self._layout.row_views(self._params[slot])
+        h = x32
+        for index, (kernel, bias) in enumerate(zip(kernels, biases, strict=True)):
+            h = h @ kernel
+            h += bias
+            if index < len(kernels) - 1:
+                np.maximum(h, 0.0, out=h)
+        result: FloatArray = h[:, 0]
+        return result
+
+    def logits(self, slot: int, points: FloatArray) -> FloatArray:
+        """Logits of one classifier on a batch ``(m, in)``, shape ``(m,)``, float32 (one batched forward)."""
+        self._check_slot(slot)
+        return self._forward(slot, np.ascontiguousarray(points, dtype=np.float32).reshape(-1, self.config.layer_sizes[0]))
+
+    def prob(self, slot: int, points: FloatArray) -> FloatArray:
+        """Sigmoid output of one classifier on a batch ``(m, in)``, shape ``(m,)``, float64."""
+        return sigmoid(self.logits(slot, points))
+
+    # ---------------------------------------------------------------- training
+    def _workspace(self, batch: int) -> _Workspace:
+        space = self._workspaces.get(batch)
+        if space is None:
+            space = _Workspace(self._layout.shapes, batch)
+            self._workspaces[batch] = space
+        return space
+
+    def _gradient(self, kernels: list[FloatArray], biases: list[FloatArray], xb: FloatArray, yb: FloatArray,
+                  coef: FloatArray) -> None:
+        """Writes d(loss)/d(params) of one mini-batch into ``self._grad`` (loss = sum(coef * BCE))."""
+        space = self._workspace(xb.shape[0])
+        act, delta, mask = space.act, space.delta, space.mask
+        last = len(kernels) - 1
+        h = xb
+        for index in range(last + 1):
+            np.matmul(h, kernels[index], out=act[index])
+            act[index] += biases[index]
+            if index < last:
+                np.maximum(act[index], 0.0, out=act[index])
+            h = act[index]
+        # dL/dz = coef * (sigmoid(z) - y); computed in place in the output buffer
+        dz = delta[last]
+        np.negative(act[last], out=dz)
+        np.exp(dz, out=dz)
+        dz += 1.0
+        np.reciprocal(dz, out=dz)
+        dz -= yb
+        dz *= coef
+        for index in range(last, -1, -1):
+            below = act[index - 1] if index > 0 else xb
+            np.matmul(below.T, delta[index], out=self._grad_kernels[index])
+            np.sum(delta[index], axis=0, out=self._grad_biases[index])
+            if index > 0:
+                np.matmul(delta[index], kernels[index].T, out=delta[index - 1])
+                np.greater(act[index - 1], 0.0, out=mask[index - 1])
+                delta[index - 1] *= mask[index - 1]
+
+    def _adam_step(self, slot: int) -> None:
+        """One ``torch.optim.Adam`` update of the slot's flat row from ``self._grad``."""
+        cfg = self.config
+        p, m, v, g, tmp = self._params[slot], self._adam_m[slot], self._adam_v[slot], self._grad, self._tmp
+        self._steps[slot] += 1
+        t = int(self._steps[slot])
+        np.subtract(g, m, out=tmp)
+        tmp *= np.float32(1.0 - cfg.beta1)
+        m += tmp
+        v *= np.float32(cfg.beta2)
+        np.multiply(g, g, out=tmp)
+        tmp *= np.float32(1.0 - cfg.beta2)
+        v += tmp
+        step_size = cfg.learning_rate / (1.0 - cfg.beta1 ** t)
+        bias_correction2_sqrt = math.sqrt(1.0 - cfg.beta2 ** t)
+        np.sqrt(v, out=tmp)
+        tmp /= np.float32(bias_correction2_sqrt)
+        tmp += np.float32(cfg.eps)
+        np.divide(m, tmp, out=tmp)
+        tmp *= np.float32(step_size)
+        p -= tmp
+
+    def train_step(self, slot: int, xb: FloatArray, yb: FloatArray, sample_weight: FloatArray) -> None:
+        """One Adam step on one mini-batch: loss ``mean(sample_weight * BCE(sigmoid(z), yb))``.
+
+        Args:
+            slot: the classifier.
+            xb: inputs ``(B, in)``.
+            yb: labels ``(B,)`` in {0, 1}.
+            sample_weight: per-sample weights ``(B,)``.
+        """
+        self._check_slot(slot)
+        batch = xb.shape[0]
+        x32 = np.ascontiguousarray(xb, dtype=np.float32)
+        y32 = np.asarray(yb, dtype=np.float32).reshape(batch, 1)
+        coef = (np.asarray(sample_weight, dtype=np.float32) / np.float32(batch)).reshape(batch, 1)
+        kernels, biases = self._layout.row_views(self._params[slot])
+        with np.errstate(over="ignore"):
+            self._gradient(kernels, biases, x32, y32, coef)
+        self._adam_step(slot)
+
+    def train(self, slot: int, points: FloatArray, labels: FloatArray, rng: np.random.Generator) -> int:
+        """One Keras-style ``fit`` call on the given samples; returns the number of epochs run.
+
+        Class-weighted BCE with ``w_c = N / (2 n_c)`` (1.0 for an absent class), ``epochs`` epochs, each a fresh
+        permutation from ``rng`` split into mini-batches of ``batch_size`` (the last one smaller), one Adam step
+        per batch on the slot's flat row. The optimizer state persists across calls (warm start). With
+        ``early_stopping`` the call ends after the first epoch at which no sample would trigger training.
+
+        Args:
+            slot: the classifier.
+            points: inputs ``(N, in)``; the caller passes its training window.
+            labels: ``(N,)``, 1 for positives and 0 for negatives (booleans accepted).
+            rng: the run's generator (permutations are drawn for all epochs up front).
+        """
+        self._check_slot(slot)
+        cfg = self.config
+        x32 = np.ascontiguousarray(points, dtype=np.float32)
+        y = np.asarray(labels, dtype=np.float32).reshape(-1)
+        n = y.shape[0]
+        if n == 0 or x32.shape != (n, cfg.layer_sizes[0]):
+            raise ValueError(f"train: expected points (N, {cfg.layer_sizes[0]}) and labels (N,) with N >= 1, "
+                             f"got {x32.shape} and {y.shape}")
+        n_pos = int(np.count_nonzero(y))
+        n_neg = n - n_pos
+        w_pos = n / (2.0 * n_pos) if n_pos else 1.0
+        w_neg = n / (2.0 * n_neg) if n_neg else 1.0
+        weight = np.where(y > 0.5, np.float32(w_pos), np.float32(w_neg)).astype(np.float32)
+        order = np.argsort(rng.random((cfg.epochs, n)), axis=1)
+        x_all, y_all, w_all = x32[order], y[order][..., None], weight[order][..., None]  # (E, N, ...)
+        batch = cfg.batch_size
+        position = np.arange(n)
+        batch_start = (position // batch) * batch
+        batch_len = np.minimum(batch_start + batch, n) - batch_start
+        c_all = w_all / batch_len.astype(np.float32)[None, :, None]  # weight / size of the sample's batch
+        kernels, biases = self._layout.row_views(self._params[slot])
+        epochs_run = 0
+        with np.errstate(over="ignore"):
+            for epoch in range(cfg.epochs):
+                xe, ye, ce = x_all[epoch], y_all[epoch], c_all[epoch]
+                for start in range(0, n, batch):
+                    stop = min(start + batch, n)
+                    self._gradient(kernels, biases, xe[start:stop], ye[start:stop], ce[start:stop])
+                    self._adam_step(slot)
+                epochs_run += 1
+                if cfg.early_stopping and not self._any_triggers(slot, x32, y):
+                    break
+        return epochs_run
+
+    def _any_triggers(self, slot: int, x32: FloatArray, y: FloatArray) -> bool:
+        prediction = 2.0 * sigmoid(self._forward(slot, x32)) - 1.0
+        target = np.where(y > 0.5, 1.0, -1.0)
+        return bool(np.any(np.abs(target - prediction) > self.config.early_stopping_margin))
+
+    # ------------------------------------------------------------------- files
+    def mlp_state_dict(self, slot: int) -> dict[str, torch.Tensor]:
+        """The slot's weights as a :class:`PerceptualMLP` state dict (copies, weights transposed to (out, in))."""
+        self._check_slot(slot)
+        kernels, biases = self._layout.row_views(self._params[slot])
+        state: dict[str, torch.Tensor] = {}
+        for index, (kernel, bias) in enumerate(zip(kernels, biases, strict=True)):
+            state[f"layers.{index}.weight"] = torch.from_numpy(np.ascontiguousarray(kernel.T))
+            state[f"layers.{index}.bias"] = torch.from_numpy(bias.copy())
+        return state
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed for an exact resume: config, per-slot MLP weights, Adam moments and step counts."""
+        n = self._n
+        return {
+            "format": self.FORMAT,
+            "config": self.config.to_dict(),
+            "capacity": self.capacity,
+            "mlp": [self.mlp_state_dict(slot) for slot in range(n)],
+            "adam_m": torch.from_numpy(self._adam_m[:n].copy()),
+            "adam_v": torch.from_numpy(self._adam_v[:n].copy()),
+            "steps": torch.from_numpy(self._steps[:n].copy()),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Replaces the bank's contents by a :meth:`state_dict`; the configs must be equal."""
+        if state.get("format") != self.FORMAT:
+            raise ValueError(f"not a classifier bank state (format={state.get('format')!r})")
+        saved = ClassifierConfig.from_dict(state["config"])
+        if saved != self.config:
+            raise ValueError(f"classifier config mismatch: file has {saved}, bank has {self.config}")
+        mlps = state["mlp"]
+        n = len(mlps)
+        self._allocate_arrays(max(int(state["capacity"]), n, 1))
+        self._n = n
+        for slot, mlp in enumerate(mlps):
+            kernels, biases = self._layout.row_views(self._params[slot])
+            for index, (kernel, bias) in enumerate(zip(kernels, biases, strict=True)):
+                kernel[:] = mlp[f"layers.{index}.weight"].numpy().T
+                bias[:] = mlp[f"layers.{index}.bias"].numpy()
+        self._adam_m[:n] = state["adam_m"].numpy()
+        self._adam_v[:n] = state["adam_v"].numpy()
+        self._steps[:n] = state["steps"].numpy()
+
+    def save(self, path: str | Path) -> None:
+        """Writes :meth:`state_dict` with ``torch.save``; ``torch.load(path)["mlp"][k]`` loads into
+        ``PerceptualMLP``."""
+        torch.save(self.state_dict(), Path(path))
+
+    def load(self, path: str | Path) -> None:
+        """Reads a file written by :meth:`save` (``weights_only`` loading)."""
+        self.load_state_dict(torch.load(Path(path), weights_only=True))

@@ -1,0 +1,122 @@
+"""The run metadata an e-MDB bag carries in every segment's ``metadata.yaml`` (rosbag2 v9 ``custom_data``).
+
+rosbag2 ``custom_data`` is a flat string-to-string map, so structured values are stored as JSON text under keys
+prefixed ``emdb.``. The ``emdb.format`` key marks a bag as written by this package; a bag without it is foreign.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+
+from twin.errors import EmdbError
+
+#: Value of ``emdb.format``: the layout version of the bag.
+BAG_FORMAT: Final[str] = "emdb-bag-1"
+#: Clock of a twin run: message stamps are the physics simulation time.
+CLOCK_SIMULATED: Final[str] = "simulated"
+#: Clock of a discrete-world run: iteration ``k`` is stamped ``k * iteration_period_s``.
+CLOCK_SYNTHETIC: Final[str] = "synthetic"
+
+
+class BagError(EmdbError):
+    """A bag is missing, unreadable, truncated, foreign, or cannot be written; the message names the file."""
+
+
+def _json_default(value: object) -> object:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, Path):
+        return str(value)
+    if isinstance(value, (set, frozenset)):
+        return sorted(value)
+    raise TypeError(f"{type(value).__name__} is not JSON serialisable")
+
+
+@dataclass(frozen=True)
+class RunMetadata:
+    """What a bag records about its run.
+
+    Attributes:
+        condition: experiment condition name.
+        seed: the run's seed.
+        world: world kind (``discrete`` or a twin world name).
+        config: the full run config (JSON-friendly copy).
+        policy_names: the task's policy names, Table I order.
+        percept_fields: percept channel names, in order.
+        clock: :data:`CLOCK_SIMULATED` or :data:`CLOCK_SYNTHETIC`.
+        iteration_period_s: seconds per iteration of the synthetic clock (0 on the simulated clock).
+        segment: index of this segment in the bag folder.
+    """
+
+    condition: str
+    seed: int
+    world: str
+    config: dict[str, Any] = field(default_factory=dict)
+    policy_names: tuple[str, ...] = ()
+    percept_fields: tuple[str, ...] = ()
+    clock: str = CLOCK_SYNTHETIC
+    iteration_period_s: float = 1.0
+    segment: int = 0
+
+    def to_custom_data(self) -> dict[str, str]:
+        """Returns the string map stored in ``custom_data``.
+
+        Raises:
+            BagError: the config holds a value JSON cannot represent (names the value's type).
+        """
+        try:
+            config_text = json.dumps(self.config, sort_keys=True, default=_json_default)
+        except (TypeError, ValueError) as err:
+            raise BagError(f"run config cannot be stored in the bag metadata: {err}") from err
+        return {
+            "emdb.format": BAG_FORMAT,
+            "emdb.condition": self.condition,
+            "emdb.seed": str(self.seed),
+            "emdb.world": self.world,
+            "emdb.config": config_text,
+            "emdb.policy_names": json.dumps(list(self.policy_names)),
+            "emdb.percept_fields": json.dumps(list(self.percept_fields)),
+            "emdb.clock": self.clock,
+            "emdb.iteration_period_s": repr(float(self.iteration_period_s)),
+            "emdb.segment": str(self.segment),
+        }
+
+    @classmethod
+    def from_custom_data(cls, data: dict[str, str] | None, source: Path) -> RunMetadata:
+        """Parses the map written by :meth:`to_custom_data`.
+
+        Args:
+            data: the ``custom_data`` of one segment (None when the bag has none).
+            source: the segment folder, named in errors.
+
+        Raises:
+            BagError: ``emdb.format`` is missing (a foreign bag), unknown, or a value does not parse.
+        """
+        if not data or "emdb.format" not in data:
+            raise BagError(f"{source}: not an e-MDB bag (metadata.yaml custom_data has no 'emdb.format' key)")
+        if data["emdb.format"] != BAG_FORMAT:
+            raise BagError(f"{source}: bag format {data['emdb.format']!r} is not supported (expected "
+                           f"{BAG_FORMAT!r})")
+        try:
+            return cls(
+                condition=data["emdb.condition"],
+                seed=int(data["emdb.seed"]),
+                world=data["emdb.world"],
+                config=json.loads(data["emdb.config"]),
+                policy_names=tuple(json.loads(data["emdb.policy_names"])),
+                percept_fields=tuple(json.loads(data["emdb.percept_fields"])),
+                clock=data["emdb.clock"],
+                iteration_period_s=float(data["emdb.iteration_period_s"]),
+                segment=int(data["emdb.segment"]),
+            )
+        except KeyError as err:
+            raise BagError(f"{source}: metadata.yaml custom_data lacks the key {err.args[0]!r}") from err
+        except ValueError as err:
+            raise BagError(f"{source}: metadata.yaml custom_data holds a malformed value: {err}") from err

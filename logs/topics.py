@@ -1,0 +1,58 @@
+"""Topic names of an e-MDB bag and the message type each one carries (shared by recorder, reader, plot, replay)."""
+
+from __future__ import annotations
+
+from typing import Final
+
+from logs.types import (
+    EXECUTED_POLICY,
+    JOINT_STATE,
+    MEMORY_EVENT,
+    NAMED_VALUES,
+    PERCEPT,
+    STRING,
+    TF_MESSAGE,
+    TRIAL_END,
+)
+
+ROBOT_DESCRIPTION: Final[str] = "/robot_description"
+JOINT_STATES: Final[str] = "/joint_states"
+TF: Final[str] = "/tf"
+PERCEPT_TOPIC: Final[str] = "/percept"
+POLICY_TOPIC: Final[str] = "/executed_policy"
+REWARD_SENSORS: Final[str] = "/reward_sensors"
+REWARDS: Final[str] = "/rewards"
+GOAL_ACTIVATIONS: Final[str] = "/activations/goals"
+DRIVE_ACTIVATIONS: Final[str] = "/activations/drives"
+POLICY_ACTIVATIONS: Final[str] = "/activations/policies"
+NODE_COUNTS: Final[str] = "/node_counts"
+MEMORY_EVENTS: Final[str] = "/memory_events"
+TRIAL_END_TOPIC: Final[str] = "/trial_end"
+
+#: Topics recorded on every run (discrete world and twin) and their message types.
+COGNITIVE_TOPICS: Final[dict[str, str]] = {
+    PERCEPT_TOPIC: PERCEPT,
+    POLICY_TOPIC: EXECUTED_POLICY,
+    REWARD_SENSORS: NAMED_VALUES,
+    REWARDS: NAMED_VALUES,
+    GOAL_ACTIVATIONS: NAMED_VALUES,
+    DRIVE_ACTIVATIONS: NAMED_VALUES,
+    POLICY_ACTIVATIONS: NAMED_VALUES,
+    NODE_COUNTS: NAMED_VALUES,
+    MEMORY_EVENTS: MEMORY_EVENT,
+    TRIAL_END_TOPIC: TRIAL_END,
+}
+#: Topics recorded on twin runs only (physics frames and the robot model).
+SCENE_TOPICS: Final[dict[str, str]] = {
+    ROBOT_DESCRIPTION: STRING,
+    JOINT_STATES: JOINT_STATE,
+    TF: TF_MESSAGE,
+}
+#: Every topic an e-MDB bag may hold.
+ALL_TOPICS: Final[dict[str, str]] = {**SCENE_TOPICS, **COGNITIVE_TOPICS}
+#: The activation topics, keyed by what they hold (for plots).
+ACTIVATION_TOPICS: Final[dict[str, str]] = {
+    "goals": GOAL_ACTIVATIONS,
+    "drives": DRIVE_ACTIVATIONS,
+    "policies": POLICY_ACTIVATIONS,
+}
