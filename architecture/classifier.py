@@ -225,9 +225,10 @@ class ClassifierBank:
         self._kernels, self._biases = self._layout.stacked_views(self._params)
 
     def _grow(self) -> None:
-        old = (self._params, self._adam_m, self._adam_v, self._steps)
+        old: list[np.ndarray] = [self._params, self._adam_m, self._adam_v, self._steps]
         self._allocate_arrays(2 * self._params.shape[0])
-        for new_array, old_array in zip((self._params, self._adam_m, self._adam_v, self._steps), old, strict=True):
+        new: list[np.ndarray] = [self._params, self._adam_m, self._adam_v, self._steps]
+        for new_array, old_array in zip(new, old, strict=True):
             new_array[: self._n] = old_array[: self._n]
 
     @property
@@ -302,7 +303,8 @@ class ClassifierBank:
     def logits(self, slot: int, points: FloatArray) -> FloatArray:
         """Logits of one classifier on a batch ``(m, in)``, shape ``(m,)``, float32 (one batched forward)."""
         self._check_slot(slot)
-        return self._forward(slot, np.ascontiguousarray(points, dtype=np.float32).reshape(-1, self.config.layer_sizes[0]))
+        x32 = np.ascontiguousarray(points, dtype=np.float32).reshape(-1, self.config.layer_sizes[0])
+        return self._forward(slot, x32)
 
     def prob(self, slot: int, points: FloatArray) -> FloatArray:
         """Sigmoid output of one classifier on a batch ``(m, in)``, shape ``(m,)``, float64."""

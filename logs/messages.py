@@ -51,10 +51,17 @@ WORLD_FRAME = "world"
 class FrameLike(Protocol):
     """What the recorder reads of a physics frame (``twin.scene.SceneFrame``, see docs/contracts.md)."""
 
-    time_s: float
-    joint_names: tuple[str, ...]
-    joint_positions: npt.NDArray[np.float64]
-    poses: Mapping[str, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]]
+    @property
+    def time_s(self) -> float: ...
+
+    @property
+    def joint_names(self) -> tuple[str, ...]: ...
+
+    @property
+    def joint_positions(self) -> npt.NDArray[np.float64]: ...
+
+    @property
+    def poses(self) -> Mapping[str, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]]: ...
 
 
 def seconds_to_ns(time_s: float) -> int:
@@ -85,10 +92,15 @@ def percept_msg(record: IterationRecord, fields: tuple[str, ...], stamp_ns: int)
 
 
 def policy_msg(record: IterationRecord, stamp_ns: int) -> Any:
-    """Returns the ``ExecutedPolicy`` message of one iteration."""
+    """Returns the ``ExecutedPolicy`` message of one iteration.
+
+    ``reason`` is the record's outcome reason when the record carries one (``IterationRecord`` of
+    docs/contracts.md has no such field yet), else empty.
+    """
+    reason = str(getattr(record, "reason", ""))
     return _ExecutedPolicy(header=header(stamp_ns), iteration=record.iteration, trial=record.trial,
                            iteration_in_trial=record.iteration_in_trial, stage=record.stage,
-                           policy=record.policy, success=bool(record.success), reason=record.reason)
+                           policy=record.policy, success=bool(record.success), reason=reason)
 
 
 def named_values_msg(iteration: int, trial: int, values: Mapping[str, float], stamp_ns: int) -> Any:

@@ -203,3 +203,12 @@ def test_save_load_round_trip_is_exact(tmp_path: Path) -> None:
                                    atol=2e-6)
     with pytest.raises(ValueError, match="config mismatch"):
         ClassifierBank(ClassifierConfig(epochs=7)).load(path)
+
+
+def test_classifier_benchmarks_run_and_report() -> None:
+    from architecture.bench import bench_containment, bench_eval_one_point, bench_train_call
+
+    for timing in (bench_eval_one_point(n_classes=5, repeats=20), bench_train_call(n_points=60, repeats=2),
+                   bench_containment(n_points=64, repeats=3)):
+        assert 0.0 < timing.q1_ms <= timing.median_ms <= timing.q3_ms
+        assert timing.budget_ms is not None and "median" in str(timing)

@@ -6,9 +6,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from twin.commands import demo
+from twin.commands import bag, demo, reproduce, run
 
-COMMANDS = (demo,)
+COMMANDS = (demo, bag, reproduce, run)
 
 
 def build_parser() -> argparse.ArgumentParser:

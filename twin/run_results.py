@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import json
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -15,6 +16,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from twin.config import WorldConfig
 from twin.errors import EmdbError
 
 DONE_FILE = "DONE"
@@ -36,8 +38,11 @@ class MemoryNode:
     Attributes:
         name: unique node name.
         node_type: ``goal``, ``pnode``, ``cnode``, ``drive``, ``need``, ``policy``, ...
+        node_class: the node's class kind (``learned_goal``, ``effect_goal``, ``pnode_goal``, ``motive_goal``, ...;
+            equal to ``node_type`` for nodes without sub-kinds).
         origin: how the node came to be (e.g. ``intrinsic``, ``drive``, ``effect``, ``top-down``).
-        inbound: names of the nodes this node reads its activation from.
+        inbound: the nodes this node reads its activation from, name -> origin of the link (``created``,
+            ``top-down``, ``bottom-up``).
         confidence: the node's confidence (goals) or success rate (P-nodes).
         points: number of stored positive points of its perceptual class.
         anti_points: number of stored anti-points.
@@ -45,13 +50,14 @@ class MemoryNode:
         policy: for P-nodes and C-nodes, the policy they serve ("" otherwise).
         goal: for P-nodes and C-nodes, the goal they serve ("" otherwise).
         drive: for goals created from a drive, that drive ("" otherwise).
-        class_id: the perceptual-class id of the node in the class store ("" if it has none).
+        class_id: the perceptual-class id of the node in the class store (-1 if it has none).
     """
 
     name: str
     node_type: str
+    node_class: str = ""
     origin: str = ""
-    inbound: tuple[str, ...] = ()
+    inbound: Mapping[str, str] = field(default_factory=dict)
     confidence: float = 0.0
     points: int = 0
     anti_points: int = 0
@@ -59,7 +65,7 @@ class MemoryNode:
     policy: str = ""
     goal: str = ""
     drive: str = ""
-    class_id: str = ""
+    class_id: int = -1
 
 
 @dataclass(frozen=True)
@@ -151,27 +157,46 @@ def read_trials(path: Path) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.boo
     return iterations, finished_flags
 
 
+def _class_id(data: dict[str, Any]) -> int:
+    """The node's perceptual class: ``class_id`` (P-nodes), ``space_id`` (learned goals), ``pnode_class``."""
+    for key in ("class_id", "space_id", "pnode_class"):
+        value = data.get(key)
+        if value is not None and str(value).strip() not in ("", "-1"):
+            return int(value)
+    return -1
+
+
+def _inbound(data: dict[str, Any]) -> dict[str, str]:
+    origins = data.get("link_origins")
+    if isinstance(origins, dict):
+        return {str(k): str(v) for k, v in origins.items()}
+    raw = data.get("inbound", {})
+    return {str(k): str(v) for k, v in raw.items()} if isinstance(raw, dict) else {str(item): "" for item in raw}
+
+
 def _node_from_dict(name: str, data: dict[str, Any]) -> MemoryNode:
-    inbound_raw = data.get("inbound", data.get("neighbors", []))
-    inbound = tuple(str(item["name"]) if isinstance(item, dict) else str(item) for item in inbound_raw)
+    node_class = str(data.get("class", data.get("kind", "")))
+    node_type = str(data.get("type", "goal" if node_class.endswith("_goal") else node_class))
     return MemoryNode(
         name=name,
-        node_type=str(data.get("type", data.get("node_type", ""))),
+        node_type=node_type,
+        node_class=node_class or node_type,
         origin=str(data.get("origin", "")),
-        inbound=inbound,
-        confidence=float(data.get("confidence", 0.0)),
+        inbound=_inbound(data),
+        confidence=float(data.get("confidence", data.get("success_rate", 0.0))),
         points=int(data.get("points", 0)),
         anti_points=int(data.get("anti_points", 0)),
         depth=int(data.get("depth", -1)) if data.get("depth") is not None else -1,
         policy=str(data.get("policy", "") or ""),
         goal=str(data.get("goal", "") or ""),
         drive=str(data.get("drive", "") or ""),
-        class_id=str(data.get("class_id", "") or ""),
+        class_id=_class_id(data),
     )
 
 
 def read_memory(path: Path) -> dict[str, MemoryNode]:
-    """Reads ``memory.json``: ``{"nodes": [ {name, type, ...}, ... ]}`` (a name-keyed object is accepted too).
+    """Reads ``memory.json`` (``architecture.snapshot``): ``{"nodes": [{name, type, class, origin, inbound,
+    link_origins, confidence, points, anti_points, depth, policy, goal, drive, class_id}, ...]}``.
 
     Raises:
         RunFolderError: the file is not valid JSON or has no ``nodes`` entry.
@@ -228,6 +253,32 @@ def load_run(run_dir: Path) -> RunResult:
     iterations, finished = read_trials(run_dir / TRIALS_FILE)
     memory_path = run_dir / MEMORY_FILE
     nodes = read_memory(memory_path) if memory_path.is_file() else {}
-    return RunResult(condition=str(config["condition"]), seed=int(config["seed"]), run_dir=run_dir,
+    return RunResult(condition=condition_name(config), seed=int(config["seed"]), run_dir=run_dir,
                      config=config, trial_iterations=iterations, trial_finished=finished, nodes=nodes,
                      links=read_links(run_dir / EVENTS_FILE), done=is_done(run_dir))
+
+
+def condition_name(config: Mapping[str, Any]) -> str:
+    """The condition name of a run config (``condition`` is a name or a condition table with ``name``)."""
+    condition = config["condition"]
+    return str(condition["name"]) if isinstance(condition, dict) else str(condition)
+
+
+def world_config(config: Mapping[str, Any]) -> WorldConfig:
+    """The world config of a run config (its ``world_config`` table; defaults when absent or empty)."""
+    world = config.get("world_config")
+    return WorldConfig.from_dict(dict(world)) if isinstance(world, dict) and world else WorldConfig()
+
+
+def iterations_per_trial(config: Mapping[str, Any]) -> int:
+    """The trial cap of a run config (``architecture.learning.iterations_per_trial``; the reference 20 if absent)."""
+    architecture = config.get("architecture")
+    if isinstance(architecture, dict) and isinstance(architecture.get("learning"), dict):
+        return int(architecture["learning"].get("iterations_per_trial", 20))
+    return 20
+
+
+def stage_ends(config: Mapping[str, Any]) -> tuple[int, int, int]:
+    """The iterations at which the first three curriculum stages end, from the run's world config."""
+    stages = world_config(config).stages
+    return stages.explore_scale_off_until, stages.place_until, stages.explore_scale_on_until

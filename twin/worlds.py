@@ -11,7 +11,7 @@ from twin.discrete import DiscreteEventWorld
 from twin.errors import ConfigError
 from twin.world import World
 
-WORLD_NAMES: Final[tuple[str, ...]] = ("discrete",)
+WORLD_NAMES: Final[tuple[str, ...]] = ("discrete", "twin")
 
 
 def make_world(name: str, config: WorldConfig, rng: np.random.Generator) -> World:
@@ -22,4 +22,8 @@ def make_world(name: str, config: WorldConfig, rng: np.random.Generator) -> Worl
     """
     if name == "discrete":
         return DiscreteEventWorld(config, rng=rng)
+    if name == "twin":
+        from twin.embodied import EmbodiedWorld  # imports pybullet and pinocchio: only when asked for
+
+        return EmbodiedWorld(config, rng=rng)
     raise ConfigError(f"world={name!r}: unknown world; allowed: {', '.join(WORLD_NAMES)}")

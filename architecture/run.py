@@ -1,0 +1,336 @@
+"""Runs of the architecture on a world: the run folder, checkpoints, resume, observers.
+
+``run(config, world)`` drives an :class:`~architecture.agent.Agent` until ``config.trials`` trials are done (or
+``max_iterations``), writing the run folder of ``docs/contracts.md``. The caller builds the world; for an exact
+resume the world must draw from the generator handed to :func:`run` (``run_rng(seed)``). SIGINT/SIGTERM finish
+the current iteration, checkpoint and return cleanly; :func:`resume` continues such a run and produces the same
+``trials.csv`` as an uninterrupted run.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import signal
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, field
+from pathlib import Path
+from types import FrameType
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from architecture.agent import Agent, StepResult
+from architecture.bootstrap import build_memory
+from architecture.checkpoint import load_memory_into, read_loop, restore_world_and_rng, save_checkpoint
+from architecture.classifier import ClassifierConfig
+from architecture.config import ArchitectureConfigError, ConditionConfig, builtin_condition
+from architecture.drives import Drive
+from architecture.events import IterationRecord, RunObserver, RunStart, TrialRecord
+from architecture.goals import Goal
+from architecture.nodes import CNode, PNode, Policy
+from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
+from architecture.snapshot import memory_snapshot
+from architecture.world_api import WorldLike
+
+CONFIG_FILE = "config.json"
+TRIALS_FILE = "trials.csv"
+ITERATIONS_FILE = "iterations.csv"
+EVENTS_FILE = "events.jsonl"
+MEMORY_SNAPSHOT_FILE = "memory.json"
+MEMORY_DIR = "memory"
+DONE_FILE = "DONE"
+TRIALS_HEADER = "iteration,trial,iterations,finished\n"
+ITERATIONS_HEADER = "iteration,trial,stage,policy,success,rewards,n_goals,n_pnodes,n_cnodes\n"
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """One run.
+
+    Attributes:
+        condition: the experimental condition.
+        seed: seed of the run's single generator.
+        trials: the run ends after this many trials (750 in the paper).
+        max_iterations: iteration cap (None = none).
+        out_dir: the run folder (default ``runs/<condition>_seed<N>``).
+        world: the world's name (recorded; the caller builds the world).
+        world_config: the world's config as plain values (recorded in ``config.json``).
+        classifier: the perceptual classes' network and training schedule.
+        perceptual_class: point rules of the perceptual classes.
+        stop_after_iterations: checkpoint and stop once this many iterations are done in total (tests of resume).
+        checkpoint_every_trials: checkpoint every this many trial ends (1 = every trial end).
+        progress: show a tqdm progress bar.
+        memory_from: a ``memory/`` folder whose graph and classes the run starts from (a new world, fresh counters).
+    """
+
+    condition: ConditionConfig = field(default_factory=lambda: builtin_condition("full"))
+    seed: int = 0
+    trials: int = 750
+    max_iterations: int | None = None
+    out_dir: str = ""
+    world: str = "discrete"
+    world_config: dict[str, Any] = field(default_factory=dict)
+    classifier: ClassifierConfig = field(default_factory=ClassifierConfig)
+    perceptual_class: PerceptualClassConfig = field(default_factory=PerceptualClassConfig)
+    stop_after_iterations: int | None = None
+    checkpoint_every_trials: int = 1
+    progress: bool = True
+    memory_from: str = ""
+
+    def __post_init__(self) -> None:
+        for name in ("seed", "trials"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
+                raise ArchitectureConfigError(f"run.{name}={value!r}: expected an integer >= 0")
+        for name in ("max_iterations", "stop_after_iterations"):
+            value = getattr(self, name)
+            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
+                raise ArchitectureConfigError(f"run.{name}={value!r}: expected an integer >= 0 or None")
+        if self.checkpoint_every_trials < 1:
+            raise ArchitectureConfigError(
+                f"run.checkpoint_every_trials={self.checkpoint_every_trials!r}: expected an integer >= 1")
+
+    @property
+    def run_dir(self) -> Path:
+        """The run folder."""
+        return Path(self.out_dir) if self.out_dir else Path("runs") / f"{self.condition.name}_seed{self.seed}"
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain values for ``config.json`` (``condition`` holds the condition's name at the top level)."""
+        return {"condition": self.condition.name, "seed": self.seed, "trials": self.trials,
+                "max_iterations": self.max_iterations, "world": self.world, "world_config": self.world_config,
+                "architecture": self.condition.to_dict(), "classifier": self.classifier.to_dict(),
+                "perceptual_class": dataclasses.asdict(self.perceptual_class),
+                "checkpoint_every_trials": self.checkpoint_every_trials, "memory_from": self.memory_from}
+
+    @staticmethod
+    def from_dict(data: dict[str, Any], **overrides: Any) -> RunConfig:
+        """Rebuilds a config written by :meth:`to_dict` (``overrides`` replace fields, e.g. ``progress``)."""
+        values: dict[str, Any] = dict(
+            condition=ConditionConfig.from_dict(data["architecture"]), seed=int(data["seed"]),
+            trials=int(data["trials"]), max_iterations=data.get("max_iterations"), out_dir="",
+            world=data.get("world", "discrete"), world_config=data.get("world_config", {}),
+            classifier=ClassifierConfig.from_dict(data["classifier"]),
+            perceptual_class=PerceptualClassConfig(**data["perceptual_class"]),
+            checkpoint_every_trials=int(data.get("checkpoint_every_trials", 1)),
+            memory_from=data.get("memory_from", ""))
+        values.update(overrides)
+        return RunConfig(**values)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """How a run ended.
+
+    Attributes:
+        run_dir: the run folder. iterations: iterations done. trials: trials done.
+        done: the trial target was reached (``DONE`` written). interrupted: stopped by a signal or
+        ``stop_after_iterations``.
+    """
+
+    run_dir: Path
+    iterations: int
+    trials: int
+    done: bool
+    interrupted: bool
+
+
+def run_rng(seed: int) -> np.random.Generator:
+    """The run's single generator (hand it to the world and to :func:`run`)."""
+    return np.random.default_rng(seed)
+
+
+class _StopFlag:
+    """Set by SIGINT/SIGTERM; the loop checks it between iterations."""
+
+    def __init__(self) -> None:
+        self.stop = False
+
+    def __call__(self, signum: int, frame: FrameType | None) -> None:
+        self.stop = True
+
+
+@contextmanager
+def _signal_handlers(flag: _StopFlag) -> Iterator[None]:
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = {sig: signal.signal(sig, flag) for sig in (signal.SIGINT, signal.SIGTERM)}
+    try:
+        yield
+    finally:
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+
+
+class _RunFiles:
+    """The append-only files of a run folder, truncated back to a checkpoint on resume."""
+
+    def __init__(self, run_dir: Path, rows: dict[str, int] | None) -> None:
+        self.paths = {"trials": run_dir / TRIALS_FILE, "iterations": run_dir / ITERATIONS_FILE,
+                      "events": run_dir / EVENTS_FILE}
+        headers = {"trials": TRIALS_HEADER, "iterations": ITERATIONS_HEADER, "events": ""}
+        self.rows: dict[str, int] = {}
+        self.handles = {}
+        for key, path in self.paths.items():
+            if rows is None:
+                path.write_text(headers[key])
+                self.rows[key] = 0
+            else:
+                lines = path.read_text().splitlines(keepends=True) if path.exists() else [headers[key]]
+                keep = rows[key] + (1 if headers[key] else 0)
+                path.write_text("".join(lines[:keep]))
+                self.rows[key] = rows[key]
+            self.handles[key] = path.open("a")
+
+    def write(self, key: str, line: str) -> None:
+        self.handles[key].write(line)
+        self.rows[key] += 1
+
+    def flush(self) -> None:
+        for handle in self.handles.values():
+            handle.flush()
+
+    def close(self) -> None:
+        for handle in self.handles.values():
+            handle.close()
+
+
+def _iteration_row(step: StepResult, counts: dict[str, int]) -> str:
+    rewards = json.dumps({k: round(v, 3) for k, v in step.rewards.items()}, separators=(",", ":"))
+    rewards = '"' + rewards.replace('"', '""') + '"'
+    return (f"{step.iteration},{step.trial},{step.stage},{step.policy},{int(step.success)},{rewards},"
+            f"{counts['goals']},{counts['pnodes']},{counts['cnodes']}\n")
+
+
+def _counts(agent: Agent) -> dict[str, int]:
+    memory = agent.memory
+    return {"goals": memory.count(Goal), "pnodes": memory.count(PNode), "cnodes": memory.count(CNode)}
+
+
+def _record(step: StepResult, agent: Agent, counts: dict[str, int]) -> IterationRecord:
+    memory, act = agent.memory, step.activations
+    return IterationRecord(
+        iteration=step.iteration, trial=step.trial, iteration_in_trial=step.iteration_in_trial, stage=step.stage,
+        policy=step.policy, success=step.success, percept_before=step.percept_before.copy(),
+        percept_after=step.percept_after.copy(), sensors=dict(step.sensors), rewards=dict(step.rewards),
+        goal_activations={g.name: act.get(g.name, 0.0) for g in memory.of_type(Goal)},
+        drive_activations={d.name: act.get(d.name, 0.0) for d in memory.of_type(Drive)},
+        policy_activations={p.name: act.get(p.name, 0.0) for p in memory.of_type(Policy)},
+        node_counts=dict(counts))
+
+
+def _make_agent(config: RunConfig, rng: np.random.Generator) -> Agent:
+    store = PerceptualClassStore(config.classifier, config.perceptual_class, rng)
+    return Agent(config.condition, build_memory(config.condition), store, rng)
+
+
+def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Generator, files: _RunFiles,
+          observers: Sequence[RunObserver]) -> RunResult:
+    run_dir = config.run_dir
+    flag = _StopFlag()
+    start = RunStart(config.condition.name, config.seed, config.to_dict(), config.world,
+                     tuple(config.condition.task_policies), tuple(config.condition.percept_fields))
+    for observer in observers:
+        observer.on_run_start(start)
+
+    def checkpoint() -> None:
+        files.flush()
+        save_checkpoint(run_dir / MEMORY_DIR, agent, world, rng, {"rows": dict(files.rows)})
+
+    def finished() -> bool:
+        capped = config.max_iterations is not None and agent.iteration >= config.max_iterations
+        return agent.trial >= config.trials or capped
+
+    interrupted = False
+    bar = tqdm(total=config.trials, initial=agent.trial, desc=f"{config.condition.name} seed {config.seed}",
+               unit="trial", disable=not config.progress, leave=False)
+    with _signal_handlers(flag):
+        while not finished():
+            step = agent.step(world)
+            counts = _counts(agent)
+            files.write("iterations", _iteration_row(step, counts))
+            for event in step.events:
+                files.write("events", json.dumps(dataclasses.asdict(event)) + "\n")
+            if observers:
+                record = _record(step, agent, counts)
+                for observer in observers:
+                    observer.on_iteration(record)
+                    for event in step.events:
+                        observer.on_memory_event(event)
+            if step.trial_ended:
+                trial = TrialRecord(step.iteration, step.trial, step.iteration_in_trial, step.finished)
+                files.write("trials", f"{trial.iteration},{trial.trial},{trial.iterations},{int(trial.finished)}\n")
+                for observer in observers:
+                    observer.on_trial_end(trial)
+                bar.update(1)
+                if agent.trial % config.checkpoint_every_trials == 0:
+                    checkpoint()
+            stop_now = config.stop_after_iterations is not None and agent.iteration >= config.stop_after_iterations
+            if flag.stop or (stop_now and not finished()):
+                interrupted = True
+                break
+    bar.close()
+    checkpoint()
+    (run_dir / MEMORY_SNAPSHOT_FILE).write_text(json.dumps(memory_snapshot(agent.memory, agent.store,
+                                                                           agent.iteration), indent=1))
+    files.close()
+    done = not interrupted and agent.trial >= config.trials
+    if done:
+        (run_dir / DONE_FILE).write_text(f"{agent.iteration} iterations, {agent.trial} trials\n")
+    for observer in observers:
+        observer.on_run_end()
+    return RunResult(run_dir, agent.iteration, agent.trial, done, interrupted)
+
+
+def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = (), *,
+        rng: np.random.Generator | None = None) -> RunResult:
+    """Runs ``config`` on ``world`` from a fresh (or transferred, ``memory_from``) memory.
+
+    Args:
+        config: the run.
+        world: the world, built by the caller; it should draw from ``rng``.
+        observers: receive copies of every step; they never change the run.
+        rng: the run's generator (``run_rng(config.seed)``); made from the seed when omitted.
+    """
+    rng = rng if rng is not None else run_rng(config.seed)
+    run_dir = config.run_dir
+    run_dir.mkdir(parents=True, exist_ok=True)
+    (run_dir / DONE_FILE).unlink(missing_ok=True)
+    (run_dir / CONFIG_FILE).write_text(json.dumps(config.to_dict(), indent=1))
+    agent = _make_agent(config, rng)
+    if config.memory_from:
+        load_memory_into(agent, Path(config.memory_from), with_loop=False)
+    agent.start(world)
+    files = _RunFiles(run_dir, None)
+    return _loop(config, agent, world, rng, files, observers)
+
+
+def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserver] = (), *,
+           rng: np.random.Generator | None = None, progress: bool = True,
+           stop_after_iterations: int | None = None) -> RunResult:
+    """Continues the run in ``run_dir`` from its last checkpoint (same ``trials.csv`` as an uninterrupted run).
+
+    Args:
+        run_dir: a run folder with ``config.json`` and ``memory/``.
+        world: a world of the same kind, drawing from ``rng``; its state is replaced by the checkpoint's.
+        observers: as :func:`run`.
+        rng: the world's generator; its state is replaced by the checkpoint's.
+        progress: show a progress bar.
+        stop_after_iterations: stop again after this many iterations in total.
+    """
+    folder = Path(run_dir)
+    data = json.loads((folder / CONFIG_FILE).read_text())
+    config = RunConfig.from_dict(data, out_dir=str(folder), progress=progress,
+                                 stop_after_iterations=stop_after_iterations)
+    rng = rng if rng is not None else run_rng(config.seed)
+    agent = _make_agent(config, rng)
+    memory = folder / MEMORY_DIR
+    load_memory_into(agent, memory, with_loop=True)
+    restore_world_and_rng(memory, world, rng)
+    files = _RunFiles(folder, read_loop(memory)["rows"])
+    return _loop(config, agent, world, rng, files, observers)

@@ -1,0 +1,30 @@
+"""Policy selection: softmax over the active candidate policies (``reference-architecture.md`` section 5.3)."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+
+
+def softmax_choice(candidates: Sequence[str], activations: Mapping[str, float], temperature: float,
+                   rng: np.random.Generator) -> str:
+    """Draws one of ``candidates`` with probability softmax(activation / temperature), using ``rng``."""
+    values = np.array([activations[c] for c in candidates], dtype=np.float64) / temperature
+    weights = np.exp(values - values.max())
+    index = int(rng.choice(len(candidates), p=weights / weights.sum()))
+    return candidates[index]
+
+
+def select_policy(policies: Sequence[str], activations: Mapping[str, float], to_test: Sequence[str],
+                  threshold: float, temperature: float, rng: np.random.Generator) -> str:
+    """Picks a policy among those above ``threshold`` that are still in ``to_test``.
+
+    With no candidate (never in the experiments: novelty is always active), a uniform choice from ``to_test``.
+    """
+    allowed = set(to_test)
+    candidates = [p for p in policies if activations[p] > threshold and p in allowed]
+    if not candidates:
+        pool = [p for p in policies if p in allowed] or list(policies)
+        return pool[int(rng.integers(len(pool)))]
+    return softmax_choice(candidates, activations, temperature, rng)

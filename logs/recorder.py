@@ -1,0 +1,333 @@
+"""The bag recorder: an observer of runs (and of the twin's physics frames) that writes a segmented ROS 2 bag.
+
+Layout: ``<bag>/segment_0000/``, ``<bag>/segment_0001/``, ... each a complete rosbag2 (version 9) folder with its own
+``metadata.yaml`` (run metadata in ``custom_data``, see :mod:`logs.bagmeta`), so every closed segment reads back on its
+own. A new segment starts after every ``segment_trials`` trials or ``segment_seconds`` of bag time, whichever comes
+first; a process killed mid-run loses only the open segment (rosbags writes ``metadata.yaml`` and the MCAP summary on
+close). Each segment repeats ``/robot_description`` once at its start so it is self-contained in ROS 2 viewers.
+
+Clock: on the twin, stamps are the physics simulation time of the latest frame (cognitive messages carry the time of
+the last frame before them); on the discrete world, iteration ``k`` is stamped ``k * iteration_period_s`` (1 s by
+default) and runs record only the cognitive topics.
+
+The recorder never changes the run: it reads records, copies what it writes, draws no random numbers and keeps no
+reference to the run's arrays. Physics frames that arrive before ``on_run_start`` (the world's first reset happens
+before the runner announces the run) are held, as built messages, and written when the run starts; other events
+before ``on_run_start`` and all events after ``close`` are ignored.
+"""
+
+from __future__ import annotations
+
+import signal
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Final
+
+from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
+from rosbags.rosbag2.errors import WriterError
+
+from logs import messages, topics
+from logs.bagmeta import CLOCK_SIMULATED, CLOCK_SYNTHETIC, BagError, RunMetadata
+from logs.messages import FrameLike
+from logs.types import bag_typestore
+from twin.errors import ConfigError
+
+if TYPE_CHECKING:
+    from rosbags.interfaces import Connection
+
+    from architecture.events import IterationRecord, MemoryEvent, RunStart, TrialRecord
+
+STORAGES: Final[dict[str, StoragePlugin]] = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
+SEGMENT_PREFIX: Final[str] = "segment_"
+#: Most physics frames held before ``on_run_start`` (older ones are dropped beyond this).
+MAX_EARLY_FRAMES: Final[int] = 10_000
+
+
+def segment_name(index: int) -> str:
+    """Returns the folder name of segment ``index`` (``segment_0000``)."""
+    return f"{SEGMENT_PREFIX}{index:04d}"
+
+
+@dataclass(frozen=True)
+class RecorderConfig:
+    """How a run is recorded.
+
+    Attributes:
+        storage: ``mcap`` (default) or ``sqlite3``.
+        compress: zstd chunk (storage) compression; MCAP only (sqlite3 cannot compress storage). Message
+            compression is never used: the independent MCAP readers cannot decode it.
+        segment_trials: start a new segment after this many trials (0: never by trials).
+        segment_seconds: start a new segment after this much bag time in seconds (0: never by time).
+        joint_rate_hz: rate of ``/joint_states`` and ``/tf`` on the twin.
+        iteration_period_s: seconds per iteration of the synthetic clock of discrete-world runs.
+    """
+
+    storage: str = "mcap"
+    compress: bool = True
+    segment_trials: int = 10
+    segment_seconds: float = 600.0
+    joint_rate_hz: float = 30.0
+    iteration_period_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        if self.storage not in STORAGES:
+            raise ConfigError(f"bag.storage={self.storage!r}: allowed {', '.join(STORAGES)}")
+        if not isinstance(self.compress, bool):
+            raise ConfigError(f"bag.compress={self.compress!r}: expected true or false")
+        if isinstance(self.segment_trials, bool) or not isinstance(self.segment_trials, int) \
+                or self.segment_trials < 0:
+            raise ConfigError(f"bag.segment_trials={self.segment_trials!r}: expected an integer >= 0")
+        for name in ("segment_seconds", "joint_rate_hz", "iteration_period_s"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0.0:
+                raise ConfigError(f"bag.{name}={value!r}: expected a number >= 0")
+        if self.joint_rate_hz <= 0.0:
+            raise ConfigError(f"bag.joint_rate_hz={self.joint_rate_hz!r}: must be > 0")
+        if self.iteration_period_s <= 0.0:
+            raise ConfigError(f"bag.iteration_period_s={self.iteration_period_s!r}: must be > 0")
+
+
+class _Segment:
+    """One open rosbag2 folder and its connections (opened on the first message it receives)."""
+
+    def __init__(self, path: Path, config: RecorderConfig) -> None:
+        self.path = path
+        self.writer = Writer(path, version=9, storage_plugin=STORAGES[config.storage])
+        if config.storage == "mcap" and config.compress:
+            self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+        self.writer.open()
+        self.connections: dict[str, Connection] = {}
+        self.trials = 0
+        self.start_ns: int | None = None
+
+    def write(self, topic: str, stamp_ns: int, msg: Any) -> None:
+        msgtype = topics.ALL_TOPICS[topic]
+        store = bag_typestore()
+        conn = self.connections.get(topic)
+        if conn is None:
+            conn = self.writer.add_connection(topic, msgtype, typestore=store)
+            self.connections[topic] = conn
+        if self.start_ns is None:
+            self.start_ns = stamp_ns
+        self.writer.write(conn, stamp_ns, store.serialize_cdr(msg, msgtype))
+
+    def close(self, metadata: RunMetadata) -> None:
+        for key, value in metadata.to_custom_data().items():
+            self.writer.set_custom_data(key, value)
+        self.writer.close()
+
+
+class BagRecorder:
+    """Writes a run to a segmented ROS 2 bag; implements ``architecture.events.RunObserver``.
+
+    Args:
+        path: the bag folder to create (must not exist, or be an empty folder).
+        config: storage, compression, segmentation and rates.
+
+    Raises:
+        BagError: ``path`` exists and is not an empty folder.
+    """
+
+    def __init__(self, path: Path | str, config: RecorderConfig | None = None) -> None:
+        self.path = Path(path)
+        self.config = config or RecorderConfig()
+        if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
+            raise BagError(f"{self.path}: exists already and is not an empty folder; not overwriting")
+        self._metadata: RunMetadata | None = None
+        self._segment: _Segment | None = None
+        self._segment_index = 0
+        self._clock_kind = CLOCK_SYNTHETIC
+        self._clock_ns = 0
+        self._robot_description: str | None = None
+        self._busy = 0
+        self._close_requested = False
+        self._closed = False
+        self._early_frames: list[tuple[int, Any, Any]] = []
+        self.closed_segments: list[Path] = []
+        self.message_count = 0
+
+    # ----------------------------------------------------------------- twin hooks
+    def use_simulated_clock(self, robot_description: str) -> None:
+        """Switches to the twin's clock (frame simulation time) and records ``robot_description`` per segment."""
+        self._clock_kind = CLOCK_SIMULATED
+        self._robot_description = robot_description
+
+    def on_frame(self, frame: FrameLike) -> None:
+        """Physics-frame listener: writes ``/joint_states`` and ``/tf`` stamped with the frame's time."""
+        if self._closed:
+            return
+        self._clock_ns = max(self._clock_ns, messages.seconds_to_ns(frame.time_s))
+        if self._metadata is None:
+            if len(self._early_frames) < MAX_EARLY_FRAMES:
+                self._early_frames.append((self._clock_ns, messages.joint_state_msg(frame, self._clock_ns),
+                                           messages.tf_msg(frame, self._clock_ns)))
+            return
+        with self._writing():
+            self._write(topics.JOINT_STATES, messages.joint_state_msg(frame, self._clock_ns))
+            self._write(topics.TF, messages.tf_msg(frame, self._clock_ns))
+        self._rotate_if_due(trial_ended=False)
+
+    # ----------------------------------------------------------------- RunObserver
+    def on_run_start(self, start: RunStart) -> None:
+        """Remembers the run metadata (a copy); recording starts here."""
+        if self._closed:
+            return
+        period = self.config.iteration_period_s if self._clock_kind == CLOCK_SYNTHETIC else 0.0
+        self._metadata = RunMetadata(
+            condition=start.condition, seed=int(start.seed), world=start.world,
+            config=dict(start.config), policy_names=tuple(start.policy_names),
+            percept_fields=tuple(start.percept_fields), clock=self._clock_kind, iteration_period_s=period)
+        early, self._early_frames = self._early_frames, []
+        clock_ns = self._clock_ns
+        with self._writing():
+            for stamp_ns, joints, transforms in early:
+                self._clock_ns = stamp_ns
+                self._write(topics.JOINT_STATES, joints)
+                self._write(topics.TF, transforms)
+        self._clock_ns = clock_ns
+
+    def on_iteration(self, record: IterationRecord) -> None:
+        """Writes the percept, the executed policy, reward sensors, rewards, activations and node counts."""
+        if self._metadata is None or self._closed:
+            return
+        self._advance_clock(record.iteration)
+        it, trial = record.iteration, record.trial
+        with self._writing():
+            self._write(topics.PERCEPT_TOPIC,
+                        messages.percept_msg(record, self._metadata.percept_fields, self._clock_ns))
+            self._write(topics.POLICY_TOPIC, messages.policy_msg(record, self._clock_ns))
+            for topic, values in ((topics.REWARD_SENSORS, record.sensors), (topics.REWARDS, record.rewards),
+                                  (topics.GOAL_ACTIVATIONS, record.goal_activations),
+                                  (topics.DRIVE_ACTIVATIONS, record.drive_activations),
+                                  (topics.POLICY_ACTIVATIONS, record.policy_activations)):
+                self._write(topic, messages.named_values_msg(it, trial, values, self._clock_ns))
+            counts = {name: float(count) for name, count in record.node_counts.items()}
+            self._write(topics.NODE_COUNTS, messages.named_values_msg(it, trial, counts, self._clock_ns))
+        self._rotate_if_due(trial_ended=False)
+
+    def on_trial_end(self, record: TrialRecord) -> None:
+        """Writes ``/trial_end``; rotates the segment when its trial quota is reached."""
+        if self._metadata is None or self._closed:
+            return
+        self._advance_clock(record.iteration)
+        with self._writing():
+            self._write(topics.TRIAL_END_TOPIC, messages.trial_end_msg(record, self._clock_ns))
+            if self._segment is not None:
+                self._segment.trials += 1
+        self._rotate_if_due(trial_ended=True)
+
+    def on_memory_event(self, event: MemoryEvent) -> None:
+        """Writes ``/memory_events``."""
+        if self._metadata is None or self._closed:
+            return
+        self._advance_clock(event.iteration)
+        with self._writing():
+            self._write(topics.MEMORY_EVENTS, messages.memory_event_msg(event, self._clock_ns))
+
+    def on_run_end(self) -> None:
+        """Closes the open segment (same as :meth:`close`)."""
+        self.close()
+
+    # ----------------------------------------------------------------- closing
+    def close(self) -> None:
+        """Closes the open segment; idempotent, and safe from a signal handler.
+
+        Called while a message is being written (a signal arrived mid-write), the close is deferred until that
+        write has finished, so the segment is never closed half-written.
+        """
+        if self._closed:
+            return
+        if self._busy:
+            self._close_requested = True
+            return
+        self._closed = True
+        self._close_segment()
+
+    @property
+    def closed(self) -> bool:
+        """True once :meth:`close` has taken effect."""
+        return self._closed
+
+    def __enter__(self) -> BagRecorder:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # ----------------------------------------------------------------- internals
+    def _advance_clock(self, iteration: int) -> None:
+        if self._clock_kind == CLOCK_SYNTHETIC:
+            stamp = messages.seconds_to_ns(iteration * self.config.iteration_period_s)
+            self._clock_ns = max(self._clock_ns, stamp)
+
+    def _writing(self) -> _Busy:
+        return _Busy(self)
+
+    def _write(self, topic: str, msg: Any) -> None:
+        if self._segment is None:
+            self._open_segment()
+        assert self._segment is not None
+        self._segment.write(topic, self._clock_ns, msg)
+        self.message_count += 1
+
+    def _open_segment(self) -> None:
+        path = self.path / segment_name(self._segment_index)
+        self.path.mkdir(parents=True, exist_ok=True)
+        try:
+            self._segment = _Segment(path, self.config)
+        except WriterError as err:
+            raise BagError(f"{path}: cannot create the segment: {err}") from err
+        if self._robot_description is not None:
+            self._segment.write(topics.ROBOT_DESCRIPTION, self._clock_ns,
+                                messages.string_msg(self._robot_description))
+            self.message_count += 1
+
+    def _close_segment(self) -> None:
+        segment, self._segment = self._segment, None
+        if segment is None or self._metadata is None:
+            return
+        meta = RunMetadata(**{**self._metadata.__dict__, "segment": self._segment_index})
+        try:
+            segment.close(meta)
+        except (WriterError, OSError) as err:
+            raise BagError(f"{segment.path}: cannot close the segment: {err}") from err
+        self.closed_segments.append(segment.path)
+        self._segment_index += 1
+
+    def _rotate_if_due(self, trial_ended: bool) -> None:
+        segment = self._segment
+        if segment is None or self._closed:
+            return
+        by_trials = trial_ended and 0 < self.config.segment_trials <= segment.trials
+        by_time = (self.config.segment_seconds > 0.0 and segment.start_ns is not None
+                   and self._clock_ns - segment.start_ns >= messages.seconds_to_ns(self.config.segment_seconds))
+        if by_trials or by_time:
+            self._close_segment()
+
+
+_DEFERRED_SIGNALS: Final[frozenset[signal.Signals]] = frozenset({signal.SIGINT, signal.SIGTERM})
+
+
+class _Busy:
+    """Marks the recorder busy while messages are written, with SIGINT/SIGTERM held back meanwhile.
+
+    A handler that would interrupt a half-written record runs right after the batch instead (delivery is only
+    delayed by the few microseconds a batch takes). A close requested while busy runs at the end.
+    """
+
+    def __init__(self, recorder: BagRecorder) -> None:
+        self.recorder = recorder
+        self.previous_mask: set[int | signal.Signals] | None = None
+
+    def __enter__(self) -> None:
+        if not self.recorder._busy:
+            self.previous_mask = signal.pthread_sigmask(signal.SIG_BLOCK, _DEFERRED_SIGNALS)
+        self.recorder._busy += 1
+
+    def __exit__(self, *exc: object) -> None:
+        self.recorder._busy -= 1
+        if self.previous_mask is not None:
+            signal.pthread_sigmask(signal.SIG_SETMASK, self.previous_mask)
+        if not self.recorder._busy and self.recorder._close_requested:
+            self.recorder._close_requested = False
+            self.recorder.close()

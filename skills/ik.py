@@ -1,0 +1,250 @@
+"""Inverse kinematics of one arm's fingertip: a damped-least-squares solver and a pin-pink QP solver.
+
+Both are pure functions of a chain, a seed configuration and an :class:`IkTarget`, and both return an
+:class:`IkSolution`; the task is the fingertip position plus, optionally, its approach axis (the tip's x axis;
+roll about it is left free), inside joint limits. ``skills/bench_ik.py`` measures them on the same targets.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Literal, Protocol
+
+import numpy as np
+import pinocchio as pin
+
+from skills.kinematics import ChainModel, Vector
+
+DOWN: Vector = np.array([0.0, 0.0, -1.0])
+
+
+@dataclass(frozen=True)
+class IkTarget:
+    """What the fingertip should reach (robot base frame).
+
+    Attributes:
+        position_m: fingertip position.
+        approach_axis: unit vector the tip's x axis (approach direction) should point along; None = position only.
+        lock_torso: keep the torso lift at its seed value (used when the other arm holds something).
+    """
+
+    position_m: Vector
+    approach_axis: Vector | None = None
+    lock_torso: bool = False
+
+
+@dataclass(frozen=True)
+class IkSolution:
+    """Outcome of one IK solve.
+
+    Attributes:
+        success: the tolerances were met.
+        q: the final chain configuration (also on failure: the best attempt).
+        position_error_m: remaining fingertip position error.
+        axis_error_rad: remaining approach-axis error (0 for position-only targets).
+        iterations: solver iterations used over all attempts.
+        solve_time_s: wall time of the solve.
+    """
+
+    success: bool
+    q: Vector
+    position_error_m: float
+    axis_error_rad: float
+    iterations: int
+    solve_time_s: float
+
+
+@dataclass(frozen=True)
+class IkSettings:
+    """Solver settings (``sim-stack.md`` section 2 values).
+
+    Attributes:
+        position_tolerance_m: position tolerance.
+        axis_tolerance_rad: approach-axis tolerance.
+        max_iterations: iterations per attempt.
+        restarts: extra attempts from perturbed seeds after a failed one.
+        damping: DLS damping lambda.
+        pink_dt_s: pink's integration step per iteration.
+        posture_cost: pink posture-task weight (towards the seed).
+    """
+
+    position_tolerance_m: float = 1e-3
+    axis_tolerance_rad: float = 0.02
+    max_iterations: int = 200
+    restarts: int = 3
+    damping: float = 1e-3
+    pink_dt_s: float = 0.5
+    posture_cost: float = 1e-3
+
+
+class IkSolver(Protocol):
+    """An IK solver: chain, seed and target in, solution out (never raises for unreachable targets)."""
+
+    def __call__(self, chain: ChainModel, seed: Vector, target: IkTarget,
+                 settings: IkSettings = ...) -> IkSolution: ...
+
+
+def _errors(chain: ChainModel, q: Vector, target: IkTarget) -> tuple[Vector, Vector, pin.SE3]:
+    pose = chain.tip_pose(q)
+    position_error = target.position_m - pose.translation
+    if target.approach_axis is None:
+        return position_error, np.zeros(3), pose
+    axis = pose.rotation[:, 0]
+    return position_error, np.cross(axis, target.approach_axis), pose
+
+
+def _axis_angle(axis_error: Vector) -> float:
+    return float(np.arcsin(min(1.0, float(np.linalg.norm(axis_error)))))
+
+
+def _converged(position_error: Vector, axis_error: Vector, settings: IkSettings) -> bool:
+    return (float(np.linalg.norm(position_error)) < settings.position_tolerance_m
+            and _axis_angle(axis_error) < settings.axis_tolerance_rad)
+
+
+def _seeds(chain: ChainModel, seed: Vector, target: IkTarget, settings: IkSettings) -> list[Vector]:
+    generator = np.random.default_rng(0)  # local and fixed: restarts are deterministic and leave the run's RNG alone
+    seeds = [np.clip(seed, chain.lower, chain.upper)]
+    for _ in range(settings.restarts):
+        noise = generator.uniform(-0.6, 0.6, size=seed.shape)
+        if target.lock_torso:
+            noise[0] = 0.0
+        seeds.append(np.clip(seed + noise, chain.lower, chain.upper))
+    return seeds
+
+
+def _dls_attempt(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSettings) -> tuple[Vector, int]:
+    columns = slice(1, None) if target.lock_torso else slice(0, None)
+    for iteration in range(1, settings.max_iterations + 1):
+        position_error, axis_error, pose = _errors(chain, q, target)
+        if _converged(position_error, axis_error, settings):
+            return q, iteration
+        jacobian = chain.tip_jacobian(q)[:, columns]
+        if target.approach_axis is None:
+            rows, error = jacobian[:3], position_error
+        else:
+            axis = pose.rotation[:, 0]
+            projector = np.eye(3) - np.outer(axis, axis)
+            rows = np.vstack([jacobian[:3], projector @ jacobian[3:]])
+            error = np.concatenate([position_error, axis_error])
+        step = rows.T @ np.linalg.solve(rows @ rows.T + settings.damping * np.eye(rows.shape[0]), error)
+        q = q.copy()
+        q[columns] += step
+        q = np.clip(q, chain.lower, chain.upper)
+    return q, settings.max_iterations
+
+
+def _finish(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSettings, iterations: int,
+            start: float) -> IkSolution:
+    position_error, axis_error, _ = _errors(chain, q, target)
+    return IkSolution(_converged(position_error, axis_error, settings), q,
+                      float(np.linalg.norm(position_error)), _axis_angle(axis_error), iterations,
+                      time.perf_counter() - start)
+
+
+def _solve_with_restarts(attempt: AttemptFn, chain: ChainModel, seed: Vector, target: IkTarget,
+                         settings: IkSettings) -> IkSolution:
+    start = time.perf_counter()
+    total = 0
+    best: IkSolution | None = None
+    for initial in _seeds(chain, seed, target, settings):
+        q, used = attempt(chain, initial, target, settings)
+        total += used
+        solution = _finish(chain, q, target, settings, total, start)
+        if solution.success:
+            return solution
+        if best is None or solution.position_error_m < best.position_error_m:
+            best = solution
+    assert best is not None
+    return IkSolution(False, best.q, best.position_error_m, best.axis_error_rad, total, time.perf_counter() - start)
+
+
+class AttemptFn(Protocol):
+    def __call__(self, chain: ChainModel, q: Vector, target: IkTarget,
+                 settings: IkSettings) -> tuple[Vector, int]: ...
+
+
+def solve_dls(chain: ChainModel, seed: Vector, target: IkTarget, settings: IkSettings = IkSettings()) -> IkSolution:
+    """Damped least squares ``dq = J^T (J J^T + lambda I)^-1 e`` with joint clipping and seeded restarts.
+
+    The approach-axis rows are projected orthogonal to the current axis, so roll about it stays free.
+    """
+    return _solve_with_restarts(_dls_attempt, chain, seed, target, settings)
+
+
+@dataclass
+class _PinkTasks:
+    """pink's tasks and limits for one chain (built once per chain and reused)."""
+
+    frame: object
+    posture: object
+    limits: list[object] = field(default_factory=list)
+
+
+_PINK_CACHE: dict[int, _PinkTasks] = {}
+
+
+def _pink_tasks(chain: ChainModel, settings: IkSettings) -> _PinkTasks:
+    from pink.limits import ConfigurationLimit
+    from pink.tasks import FrameTask, PostureTask
+
+    key = id(chain)
+    if key not in _PINK_CACHE:
+        frame = FrameTask(chain.model.frames[chain.tip_frame_id].name, position_cost=1.0,
+                          orientation_cost=[0.0, 1.0, 1.0])  # local axes: roll about the approach (x) is free
+        _PINK_CACHE[key] = _PinkTasks(frame, PostureTask(cost=settings.posture_cost),
+                                      [ConfigurationLimit(chain.model)])
+    return _PINK_CACHE[key]
+
+
+def _rotation_with_x(axis: Vector, current: pin.SE3) -> Vector:
+    x = axis / np.linalg.norm(axis)
+    y = current.rotation[:, 1] - x * float(current.rotation[:, 1] @ x)
+    if np.linalg.norm(y) < 1e-6:
+        y = np.cross(x, np.array([1.0, 0.0, 0.0]))
+    y = y / np.linalg.norm(y)
+    return np.column_stack([x, y, np.cross(x, y)])
+
+
+def _pink_attempt(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSettings) -> tuple[Vector, int]:
+    import pink
+
+    tasks = _pink_tasks(chain, settings)
+    configuration = pink.Configuration(chain.model, chain.data, q.copy())
+    current = chain.tip_pose(q)
+    rotation = current.rotation if target.approach_axis is None else _rotation_with_x(target.approach_axis, current)
+    frame_task = tasks.frame
+    frame_task.set_orientation_cost([0.0, 0.0, 0.0] if target.approach_axis is None  # type: ignore[attr-defined]
+                                    else [0.0, 1.0, 1.0])
+    frame_task.set_target(pin.SE3(rotation, np.asarray(target.position_m, dtype=np.float64)))  # type: ignore[attr-defined]
+    tasks.posture.set_target(q.copy())  # type: ignore[attr-defined]
+    for iteration in range(1, settings.max_iterations + 1):
+        position_error, axis_error, _ = _errors(chain, configuration.q, target)
+        if _converged(position_error, axis_error, settings):
+            return np.array(configuration.q), iteration
+        velocity = pink.solve_ik(configuration, [frame_task, tasks.posture], settings.pink_dt_s, solver="daqp",
+                                 limits=tasks.limits, safety_break=False)
+        configuration.integrate_inplace(velocity, settings.pink_dt_s)
+    return np.array(configuration.q), settings.max_iterations
+
+
+def solve_pink(chain: ChainModel, seed: Vector, target: IkTarget, settings: IkSettings = IkSettings()) -> IkSolution:
+    """pin-pink differential IK: frame task on the fingertip (roll free), posture task, configuration limits (daqp).
+
+    Targets with a locked torso go to :func:`solve_dls`: zeroing pink's torso velocity after the QP leaves the
+    arm short of the target (measured: no locked-torso hand-over pose converged), while DLS simply drops the
+    torso column.
+    """
+    if target.lock_torso:
+        return solve_dls(chain, seed, target, settings)
+    return _solve_with_restarts(_pink_attempt, chain, seed, target, settings)
+
+
+IkSolverName = Literal["dls", "pink"]
+
+
+def ik_solver(name: IkSolverName) -> IkSolver:
+    """Returns the solver called ``name`` (an explicit registry, no name lookup on attributes)."""
+    solvers: dict[str, IkSolver] = {"dls": solve_dls, "pink": solve_pink}
+    return solvers[name]

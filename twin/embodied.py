@@ -1,0 +1,352 @@
+"""The embodied fruit shop: the PyBullet TIAGo++ body, the eight skills and the shared task rules.
+
+Implements the :class:`twin.world.World` contract exactly like :class:`twin.discrete.DiscreteEventWorld`: the same
+preconditions (a failed one is a no-op with ``success=False``), the same :class:`twin.task.FruitShopTask`
+bookkeeping and reward sensors, and the same 10-D percept, computed here from detected object poses and the
+grasp state. A precondition that holds but a skill that fails physically (unreachable, IK failure, collision)
+also reports ``success=False`` with the skill's reason; the task bookkeeping follows the physical outcome.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from skills.base import SkillContext, SkillFailure, SkillResult
+from skills.driver import Detection
+from skills.geometry import closest_fruit, find, other_side, side_of
+from skills.handover import ChangeHands
+from skills.ik import ik_solver
+from skills.interaction import AskNicely, PressButton
+from skills.kinematics import SIDES, RobotKinematics, Side, chain_joint_names
+from skills.motion import LIFT_FALLBACKS_M, move_chain, park, ready_configuration, solve
+from skills.pick_place import PickFruit, PlaceFruit, SortFruit, TestFruit
+from twin.config import WorldConfig
+from twin.discrete import PolicyOutcome
+from twin.frames import sim_polar
+from twin.percept import FruitView, SceneView, encode_percept
+from twin.policies import check_policy
+from twin.robot_model import prepared_robot_urdf
+from twin.scene import (FruitSpec, SceneFrame, build_scene, capture_frame, move_scale, place_fruit, remove_fruits,
+                        spawn_fruit)
+from twin.task import FruitShopTask, Stage
+from twin.twin_config import TwinConfig
+from twin.twin_reset import Arrangement, FruitPlacement, centre_spot_xy, collection_fruits, draw_arrangement
+from twin.world import Observation
+
+#: Settling time after a reset or a state restore, so fruit rest and the scale reads steadily.
+SETTLE_S = 0.3
+
+
+class EmbodiedWorld:
+    """The fruit shop on the PyBullet twin.
+
+    Args:
+        config: shared world constants (stages, reset probabilities, percept bounds).
+        rng: the run's generator (handed down; a fresh seeded one if omitted).
+        twin_config: twin layout, physics and motion settings.
+    """
+
+    def __init__(self, config: WorldConfig | None = None, rng: np.random.Generator | None = None,
+                 twin_config: TwinConfig | None = None) -> None:
+        self.config = config or WorldConfig()
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.twin_config = twin_config or TwinConfig()
+        self.task = FruitShopTask(self.config)
+        self.scene = build_scene(self.twin_config)
+        from twin.pybullet_driver import PyBulletDriver  # the driver module needs a built scene's client
+
+        self.driver = PyBulletDriver(self.scene, self.twin_config)
+        layout = self.twin_config.layout
+        self.context = SkillContext(
+            self.driver, RobotKinematics.from_urdf(prepared_robot_urdf(self.twin_config.cache_dir)),
+            self.twin_config.motion, {side: centre_spot_xy(layout, side) for side in SIDES},
+            solver=ik_solver("pink" if self.twin_config.ik_solver == "pink" else "dls"))
+        self.last_skill: SkillResult | None = None
+        self._policies: dict[str, Callable[[], PolicyOutcome]] = {
+            "pick_fruit": self._pick, "test_fruit": self._test, "accept_fruit": self._accept,
+            "discard_fruit": self._discard, "change_hands": self._change_hands, "place_fruit": self._place,
+            "ask_nicely": self._ask_nicely, "press_button": self._press_button,
+        }
+        self.home()
+
+    # ----------------------------------------------------------------- World contract
+    @property
+    def stage(self) -> Stage:
+        """The curriculum stage of the current iteration."""
+        return self.task.stage
+
+    def set_iteration(self, iteration: int) -> None:
+        """Sets the global iteration count (curriculum stage)."""
+        self.task.set_iteration(iteration)
+
+    def reset(self, seed: int | None = None) -> Observation:
+        """Draws a new trial layout from the generator and builds it in the scene."""
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        self.task.reset()
+        self.arrange(draw_arrangement(self.rng, self.config, self.twin_config.layout, self.stage))
+        return self._observe("reset", PolicyOutcome(True))
+
+    def execute(self, policy: str) -> Observation:
+        """Runs ``policy`` through its skill; see the module docstring for failure handling.
+
+        Raises:
+            PolicyError: ``policy`` is not one of the eight task policies.
+        """
+        self.last_skill = None
+        outcome = self._policies[check_policy(policy)]()
+        return self._observe(policy, outcome)
+
+    def close(self) -> None:
+        """Disconnects the physics client."""
+        self.driver.close()
+
+    # ----------------------------------------------------------------- frames for loggers
+    def add_frame_listener(self, listener: Callable[[SceneFrame], None], rate_hz: float) -> None:
+        """Calls ``listener`` with a :class:`SceneFrame` at ``rate_hz`` of simulated time."""
+        self.driver.add_step_listener(lambda time_s: listener(capture_frame(self.scene, time_s)), rate_hz)
+
+    # ----------------------------------------------------------------- perception
+    def fruit_names(self) -> list[str]:
+        """Fruit names in creation order (index i is ``fruit_<i>``, the task's fruit index)."""
+        return list(self.scene.fruits)
+
+    def on_centre_spot(self, fruit: Detection) -> bool:
+        """True when ``fruit`` lies within the layout's tolerance of a centre spot (planar)."""
+        return any(float(np.hypot(fruit.position_m[0] - x, fruit.position_m[1] - y))
+                   <= self.twin_config.layout.centre_tolerance_m for x, y in self.context.centre_spots_m.values())
+
+    def scene_view(self) -> SceneView:
+        """What perception sees now: the closest detected fruit, the scale, the hands and the light."""
+        detections = self.driver.detect()
+        closest = closest_fruit(detections)
+        scale = find(detections, "scale")
+        assert scale is not None
+        scale_distance, scale_angle = sim_polar(float(scale.position_m[0]), float(scale.position_m[1]))
+        fruit = None
+        if closest is not None:
+            distance, angle = sim_polar(float(closest.position_m[0]), float(closest.position_m[1]))
+            fruit = FruitView(distance, angle, closest.size_m)
+        return SceneView(
+            fruit=fruit, scale_distance_m=scale_distance, scale_angle_rad=scale_angle,
+            scale_active=self.task.scale_active, scale_state=self.task.scale_state,
+            left_holding=self.driver.held_object("left") is not None,
+            right_holding=self.driver.held_object("right") is not None,
+            button_light=self.driver.button_light(),
+            fruit_on_centre_spot=closest is not None and self.on_centre_spot(closest))
+
+    def _observe(self, policy: str, outcome: PolicyOutcome) -> Observation:
+        view = self.scene_view()
+        info: dict[str, Any] = {"policy": policy, "success": outcome.success, "reason": outcome.reason,
+                                "stage": int(self.stage), "state": self.get_state(),
+                                "sim_time_s": self.driver.time_s()}
+        if self.last_skill is not None:
+            info["skill_time_s"] = self.last_skill.sim_time_s
+        return Observation(encode_percept(view, self.config.percept), self.task.sensors(view).as_dict(), info)
+
+    # ----------------------------------------------------------------- scene control
+    def home(self) -> None:
+        """Drops any grasp and teleports both arms to their parking configurations."""
+        self.driver.release_all()
+        for side in SIDES:
+            self.driver.reset_joints(chain_joint_names(side), ready_configuration(self.context, side))
+
+    def arrange(self, arrangement: Arrangement) -> None:
+        """Rebuilds the scene: robot parked, scale moved, fruit created, optional start grasp, light, settle."""
+        self.home()
+        remove_fruits(self.scene)
+        move_scale(self.scene, *arrangement.scale_xy_m)
+        for placement in arrangement.fruits:
+            spawn_fruit(self.scene, placement.spec, self._rest_position(placement))
+        if arrangement.hold_closest:
+            closest = closest_fruit(self.driver.detect())
+            assert closest is not None
+            self.hold(closest.name, side_of(float(closest.position_m[1])))
+        self.driver.set_button_light(arrangement.button_light)
+        self.driver.advance(SETTLE_S)
+
+    def _rest_position(self, placement: FruitPlacement) -> tuple[float, float, float]:
+        scene = self.scene
+        floor = {"scale": scene.scale_top_z_m, "basket_accept": scene.basket_floor_z_m,
+                 "basket_reject": scene.basket_floor_z_m}.get(placement.spot, scene.table_top_z_m)
+        return (placement.xy_m[0], placement.xy_m[1], floor + placement.spec.height_m / 2 + 0.001)
+
+    def hold(self, name: str, side: Side) -> bool:
+        """Puts fruit ``name`` into ``side``'s hand at carry height above where it lies (scene control).
+
+        Returns:
+            False when no carry pose above the fruit is reachable (the fruit then stays where it is).
+        """
+        fruit = find(self.driver.detect(), name)
+        assert fruit is not None
+        motion = self.context.motion
+        x, y = float(fruit.position_m[0]), float(fruit.position_m[1])
+        for drop in LIFT_FALLBACKS_M:
+            try:
+                q = solve(self.context, side, (x, y, motion.carry_height_m - drop),
+                          seed=ready_configuration(self.context, side))
+            except SkillFailure:
+                continue
+            self.driver.reset_joints(chain_joint_names(side), q)
+            tip = self.context.kinematics.chains[side].tip_pose(q).translation
+            place_fruit(self.scene, name, (tip[0], tip[1], tip[2] - motion.grasp_gap_m - fruit.height_m / 2))
+            return self.driver.attach(side, name)
+        return False
+
+    def add_fruit(self, spec: FruitSpec, xy_m: tuple[float, float]) -> str:
+        """Creates a fruit resting on the table at ``xy_m`` (scene control)."""
+        return spawn_fruit(self.scene, spec, self._rest_position(FruitPlacement(spec, "table", xy_m)))
+
+    # ----------------------------------------------------------------- skills
+    def _run(self, skill: Any) -> PolicyOutcome:
+        result: SkillResult = skill.run(self.context)
+        self.last_skill = result
+        if not result.success:
+            self._recover()
+        return PolicyOutcome(result.success, result.reason)
+
+    def _recover(self) -> None:
+        for side in SIDES:
+            try:
+                park(self.context, side)
+            except SkillFailure:
+                move_chain(self.context, side, ready_configuration(self.context, side), check=False)
+
+    def _holding(self) -> tuple[Side, str] | None:
+        for side in SIDES:
+            name = self.driver.held_object(side)
+            if name is not None:
+                return side, name
+        return None
+
+    def _index(self, name: str) -> int:
+        return self.fruit_names().index(name)
+
+    def _scale_side(self) -> Side:
+        return side_of(self.scene.fixture_xy_m["scale"][1])
+
+    def _pick(self) -> PolicyOutcome:
+        if self._holding() is not None:
+            return PolicyOutcome(False, "a hand already holds a fruit")
+        closest = closest_fruit(self.driver.detect())
+        if closest is None:
+            return PolicyOutcome(False, "no fruit on the table")
+        index = self._index(closest.name)
+        if self.task.scale_active and index != self.task.tested_fruit:
+            return PolicyOutcome(False, "the closest fruit is not the one on the active scale")
+        outcome = self._run(PickFruit(closest.name, side_of(float(closest.position_m[1]))))
+        if self._holding() is not None:
+            self.task.on_pick(index)
+        return outcome
+
+    def _test(self) -> PolicyOutcome:
+        holding = self._holding()
+        if holding is None:
+            return PolicyOutcome(False, "no fruit in hand")
+        side, name = holding
+        if side != self._scale_side():
+            return PolicyOutcome(False, "the holding hand is not on the scale's side")
+        outcome = self._run(TestFruit(side, self.twin_config.scale_settle_s))
+        if outcome.success:
+            self.task.on_test(self._index(name), self.rng)
+        return outcome
+
+    def _sort(self, accept: bool) -> PolicyOutcome:
+        table_z = self.scene.table_top_z_m
+        if self.task.scale_active:
+            tested = self.task.tested_fruit
+            assert tested is not None
+            outcome = self._run(SortFruit(accept, self._scale_side(), self.fruit_names()[tested], table_z))
+            if outcome.success:
+                self.task.on_sort_from_scale(accept)
+            else:
+                self.task.on_pick(tested)  # the fruit left the scale without reaching a basket
+            return outcome
+        hand: Side = "left" if accept else "right"
+        if self.driver.held_object(hand) is None:
+            return PolicyOutcome(False, f"the scale is not active and no fruit is held in the {hand} hand")
+        return self._run(SortFruit(accept, hand, None, table_z))
+
+    def _accept(self) -> PolicyOutcome:
+        return self._sort(accept=True)
+
+    def _discard(self) -> PolicyOutcome:
+        return self._sort(accept=False)
+
+    def _change_hands(self) -> PolicyOutcome:
+        holding = self._holding()
+        if holding is None:
+            return PolicyOutcome(False, "no fruit in hand")
+        side, name = holding
+        limit = self.config.layout.gripper_limit_m
+        size = self.scene.fruits[name][1].size_m
+        if size > limit:
+            return PolicyOutcome(False, f"fruit of {size:.3f} m exceeds the gripper limit {limit} m")
+        return self._run(ChangeHands(side, limit))
+
+    def _place(self) -> PolicyOutcome:
+        holding = self._holding()
+        if holding is None:
+            return PolicyOutcome(False, "no fruit in hand")
+        return self._run(PlaceFruit(holding[0], self.scene.table_top_z_m, self.twin_config.layout.centre_tolerance_m))
+
+    def _ask_nicely(self) -> PolicyOutcome:
+        if self.scene.fruits:
+            return PolicyOutcome(False, "there are fruits on the table")
+        outcome = self._run(AskNicely())
+        count = int(self.rng.integers(1, self.config.reset.ask_nicely_max_fruits + 1))
+        layout = self.twin_config.layout
+        for placement in collection_fruits(self.rng, layout, count, [], self.scene.fixture_xy_m["scale"]):
+            spawn_fruit(self.scene, placement.spec, self._rest_position(placement))
+        self.rng.uniform()  # the reference always draws the extra-fruit chance, and adds none
+        self.driver.advance(SETTLE_S)
+        return outcome
+
+    def _press_button(self) -> PolicyOutcome:
+        side: Side = "left" if self.driver.held_object("left") is None else other_side("left")
+        return self._run(PressButton(side))
+
+    # ----------------------------------------------------------------- state
+    def get_state(self) -> dict[str, Any]:
+        """Returns fruits (spec and pose), grasps, scale, light, robot joints and task bookkeeping."""
+        detections = {d.name: d for d in self.driver.detect()}
+        fruits = []
+        for name, (_, spec) in self.scene.fruits.items():
+            found = detections[name]
+            fruits.append({"name": name, "shape": spec.shape, "size_m": spec.size_m, "mass_kg": spec.mass_kg,
+                           "position_m": [float(v) for v in found.position_m],
+                           "orientation_xyzw": [float(v) for v in found.orientation_xyzw]})
+        joints = self.driver.joint_names
+        return {
+            "fruits": fruits,
+            "held": {side: self.driver.held_object(side) for side in SIDES},
+            "scale_xy_m": list(self.scene.fixture_xy_m["scale"]),
+            "button_light": self.driver.button_light(),
+            "joints": dict(zip(joints, (float(v) for v in self.driver.read_joints(joints)), strict=True)),
+            "task": self.task.get_state(),
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restores a state from :meth:`get_state`: joints, scale, fruit poses, grasps, light and bookkeeping."""
+        self.driver.release_all()
+        remove_fruits(self.scene)
+        move_scale(self.scene, *state["scale_xy_m"])
+        names = tuple(state["joints"])
+        self.driver.reset_joints(names, np.array([state["joints"][n] for n in names]))
+        for fruit in state["fruits"]:
+            spec = FruitSpec(fruit["shape"], float(fruit["size_m"]), float(fruit["mass_kg"]))
+            name = spawn_fruit(self.scene, spec, fruit["position_m"])
+            body = self.scene.fruits[name][0]
+            from twin.scene import pb
+
+            pb.resetBasePositionAndOrientation(body, fruit["position_m"], fruit["orientation_xyzw"],
+                                               physicsClientId=self.scene.client)
+        for side in SIDES:
+            held = state["held"].get(side)
+            if held is not None:
+                self.driver.attach(side, held)
+        self.driver.set_button_light(bool(state["button_light"]))
+        self.task.set_state(state["task"])
