@@ -13,12 +13,13 @@ from skills.kinematics import Side
 from skills.manipulation import carry_to, detection, held_offset
 from skills.motion import park, reach
 
-#: Where the giving hand presents the fruit (its centre), in front of the robot on the midline.
-HANDOVER_CENTRE_M: Final[tuple[float, float, float]] = (0.45, 0.0, 0.90)
+#: Where the giving hand presents the fruit (its centre), in front of the robot on the midline; tried in order.
+HANDOVER_CENTRES_M: Final[tuple[tuple[float, float, float], ...]] = ((0.45, 0.0, 0.90), (0.50, 0.0, 0.88),
+                                                                    (0.42, 0.0, 0.93))
 #: The receiving hand carries the fruit this much higher than the giver held it (the side grasp hangs lower).
 CARRY_RAISE_M: Final[float] = 0.03
 #: The receiving hand takes the fruit this fraction of its radius below the centre (clear of the giver's fingers).
-GRAB_BELOW_CENTRE: Final[float] = 0.8
+GRAB_BELOW_CENTRE: Final[float] = 0.5
 #: The receiving hand first stops this far out (and above), then slides in sideways.
 APPROACH_BACKOFF_M: Final[float] = 0.08
 
@@ -47,19 +48,16 @@ class ChangeHands:
             before = held.position_m.copy()
             receiver = other_side(self.side)
             park(context, receiver)
-            carry_to(context, self.side, HANDOVER_CENTRE_M)
-            fruit = detection(context, held.name)
-            toward = 1.0 if receiver == "left" else -1.0  # the receiver comes from its own side
-            reach_y = float(fruit.position_m[1]) + toward * (fruit.size_m / 2 + context.motion.grasp_gap_m)
-            approach = np.array([0.0, -toward, 0.0])
-            x = float(fruit.position_m[0])
-            z = float(fruit.position_m[2]) - GRAB_BELOW_CENTRE * fruit.size_m / 2
-            back_y = reach_y + toward * APPROACH_BACKOFF_M
-            for step, waypoint in enumerate(((x, back_y, z + APPROACH_BACKOFF_M), (x, back_y, z), (x, reach_y, z))):
+            failures = []
+            for centre in HANDOVER_CENTRES_M:
                 try:
-                    reach(context, receiver, waypoint, allowed=(held.name,), axis=approach, lock_torso=True)
+                    self._present_and_approach(context, receiver, held.name, centre)
+                    break
                 except SkillFailure as failure:
-                    raise SkillFailure(f"hand-over approach {step + 1}/3: {failure}") from failure
+                    failures.append(str(failure))
+                    park(context, receiver)
+            else:
+                raise SkillFailure(f"no hand-over pose worked: {failures[-1]}")
             if not driver.attach(receiver, held.name):
                 raise SkillFailure(f"the {receiver} hand could not take {held.name}")
             driver.advance(context.motion.release_wait_s)
@@ -71,3 +69,19 @@ class ChangeHands:
                 spot = context.centre_spots_m[receiver]
                 carry_to(context, receiver, (spot[0], spot[1], float(before[2]) + CARRY_RAISE_M))
         return timed(context, steps)
+
+    def _present_and_approach(self, context: SkillContext, receiver: Side, name: str,
+                              centre: tuple[float, float, float]) -> None:
+        carry_to(context, self.side, centre)
+        fruit = detection(context, name)
+        toward = 1.0 if receiver == "left" else -1.0  # the receiver comes from its own side
+        reach_y = float(fruit.position_m[1]) + toward * (fruit.size_m / 2 + context.motion.grasp_gap_m)
+        approach = np.array([0.0, -toward, 0.0])
+        x = float(fruit.position_m[0])
+        z = float(fruit.position_m[2]) - GRAB_BELOW_CENTRE * fruit.size_m / 2
+        back_y = reach_y + toward * APPROACH_BACKOFF_M
+        for step, waypoint in enumerate(((x, back_y, z + APPROACH_BACKOFF_M), (x, back_y, z), (x, reach_y, z))):
+            try:
+                reach(context, receiver, waypoint, allowed=(name,), axis=approach, lock_torso=True)
+            except SkillFailure as failure:
+                raise SkillFailure(f"hand-over approach {step + 1}/3: {failure}") from failure

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import ClassVar
 
 from skills.base import SkillContext, SkillFailure, SkillResult, timed
 from skills.geometry import other_side, side_of
@@ -37,6 +38,7 @@ class TestFruit:
     side: Side
     settle_s: float = 0.4
     name: str = "test_fruit"
+    __test__: ClassVar[bool] = False  # not a pytest test class despite its name
 
     def run(self, context: SkillContext) -> SkillResult:
         """Fails when the scale is on the other side, out of reach, or reads nothing afterwards."""

@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 
 from skills.geometry import side_of
-from skills.ik import DOWN, IkTarget, solve_dls, solve_pink
-from skills.kinematics import chain_joint_names
+from skills.ik import DOWN, IkSettings, IkSolution, IkTarget, solve_dls, solve_pink
+from skills.kinematics import ChainModel, Side, chain_joint_names
 from skills.motion import ready_configuration
 from twin.config import WorldConfig
 from twin.embodied import EmbodiedWorld
@@ -62,6 +62,7 @@ class ClassificationBench:
     skill_sim_s: dict[str, list[float]] = field(default_factory=lambda: defaultdict(list))
     skill_success: dict[str, list[int]] = field(default_factory=lambda: defaultdict(lambda: [0, 0]))
     failures: dict[str, int] = field(default_factory=lambda: defaultdict(int))
+    ik_solve_ms: list[float] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         """Medians and rates as plain values."""
@@ -70,6 +71,7 @@ class ClassificationBench:
             "trial_wall_s": _stats(self.trial_wall_s),
             "skills": {name: {"wall_s": _stats(self.skill_wall_s[name]), "sim_s": _stats(self.skill_sim_s[name]),
                               "success": f"{ok}/{n}"} for name, (ok, n) in sorted(self.skill_success.items())},
+            "ik_solve_ms": _stats(self.ik_solve_ms),
             "failures": dict(sorted(self.failures.items(), key=lambda item: -item[1])),
         }
 
@@ -80,6 +82,15 @@ def bench_classification(trials: int = 20, seed: int = 0, max_steps: int = 20,
     world = _quiet_world(seed, ik_solver)
     agent = ScriptedClassifier()
     bench = ClassificationBench()
+    solver = world.context.solver
+
+    def timed_solver(chain: ChainModel, seed_q: np.ndarray, target: IkTarget,
+                     settings: IkSettings = IkSettings()) -> IkSolution:
+        solution = solver(chain, seed_q, target, settings)
+        bench.ik_solve_ms.append(solution.solve_time_s * 1000.0)
+        return solution
+
+    world.context.solver = timed_solver
     total_wall = 0.0
     total_sim = 0.0
     try:
@@ -137,11 +148,11 @@ class IkBench:
         return asdict(self)
 
 
-def ik_targets(count: int, seed: int) -> list[tuple[str, np.ndarray]]:
+def ik_targets(count: int, seed: int) -> list[tuple[Side, np.ndarray]]:
     """Top-down fingertip targets over the twin's work areas (collection, scale, centre, baskets): (side, xyz)."""
     generator = np.random.default_rng(seed)
     layout = TwinConfig().layout
-    targets = []
+    targets: list[tuple[Side, np.ndarray]] = []
     for _ in range(count):
         distance = generator.uniform(0.40, layout.collection_distance_m[1])
         angle = generator.uniform(-1.2, 1.2)
@@ -173,3 +184,13 @@ def bench_ik(count: int = 300, seed: int = 0) -> list[IkBench]:
     finally:
         world.close()
     return results
+
+
+def run_twin_benchmarks(trials: int = 20, ik_target_count: int = 300, seed: int = 0) -> dict[str, Any]:
+    """All twin benchmarks as one JSON-friendly dict (the entry point for ``emdb bench --twin``).
+
+    Keys: ``ik`` (DLS vs pin-pink on shared targets), ``classification`` (scripted trials with the default solver:
+    trial wall time, real-time factor, wall and simulated time per skill, IK solve time inside skills).
+    """
+    return {"ik": [result.as_dict() for result in bench_ik(ik_target_count, seed)],
+            "classification": bench_classification(trials, seed).summary()}

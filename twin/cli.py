@@ -6,9 +6,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from twin.commands import bag, demo, reproduce, run
+from twin.commands import bag, demo, reproduce, run, snapshot
 
-COMMANDS = (demo, bag, reproduce, run)
+COMMANDS = (demo, bag, reproduce, run, snapshot)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -29,8 +29,16 @@ from twin.frames import sim_polar
 from twin.percept import FruitView, SceneView, encode_percept
 from twin.policies import check_policy
 from twin.robot_model import prepared_robot_urdf
-from twin.scene import (FruitSpec, SceneFrame, build_scene, capture_frame, move_scale, place_fruit, remove_fruits,
-                        spawn_fruit)
+from twin.scene import (
+    FruitSpec,
+    SceneFrame,
+    build_scene,
+    capture_frame,
+    move_scale,
+    place_fruit,
+    remove_fruits,
+    spawn_fruit,
+)
 from twin.task import FruitShopTask, Stage
 from twin.twin_config import TwinConfig
 from twin.twin_reset import Arrangement, FruitPlacement, centre_spot_xy, collection_fruits, draw_arrangement

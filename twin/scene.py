@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Final, Literal
@@ -14,6 +15,7 @@ from typing import Final, Literal
 import numpy as np
 import numpy.typing as npt
 
+from twin.errors import ConfigError
 from twin.quiet import c_stdout_silenced
 from twin.robot_model import cache_dir, example_robot_data_dir, prepared_robot_urdf, write_atomically
 from twin.twin_config import TwinConfig, TwinLayout
@@ -157,6 +159,9 @@ def load_robot(client: int, urdf_path: Path) -> tuple[int, dict[str, int]]:
 def build_scene(config: TwinConfig) -> Scene:
     """Connects a PyBullet client (DIRECT, or GUI when ``config.gui``) and builds the fixed scene without fruit."""
     layout = config.layout
+    if config.gui and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")):
+        raise ConfigError("twin.gui=true needs a display, but neither DISPLAY nor WAYLAND_DISPLAY is set; "
+                          "run headless or use `emdb snapshot` to look at the scene")
     with c_stdout_silenced():
         client = pb.connect(pb.GUI if config.gui else pb.DIRECT)
     pb.setGravity(0, 0, -9.81, physicsClientId=client)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Final
 
 import numpy as np
@@ -9,21 +10,29 @@ import numpy as np
 from twin.config import WorldConfig
 from twin.discrete import DiscreteEventWorld
 from twin.errors import ConfigError
+from twin.twin_config import TwinConfig
 from twin.world import World
 
-WORLD_NAMES: Final[tuple[str, ...]] = ("discrete", "twin")
+#: ``twin`` runs the PyBullet twin headless (DIRECT); ``twin-gui`` opens its window (needs a display).
+WORLD_NAMES: Final[tuple[str, ...]] = ("discrete", "twin", "twin-gui")
 
 
-def make_world(name: str, config: WorldConfig, rng: np.random.Generator) -> World:
+def make_world(name: str, config: WorldConfig, rng: np.random.Generator,
+               twin_config: TwinConfig | None = None) -> World:
     """Returns a new world called ``name`` built from ``config`` that draws from the run's generator ``rng``.
 
+    ``twin_config`` overrides the twin's settings (layout, physics, IK solver) for ``twin`` and ``twin-gui``.
+
     Raises:
-        ConfigError: ``name`` is not one of :data:`WORLD_NAMES`.
+        ConfigError: ``name`` is not one of :data:`WORLD_NAMES`, or ``twin-gui`` without a display.
     """
     if name == "discrete":
         return DiscreteEventWorld(config, rng=rng)
-    if name == "twin":
+    if name in ("twin", "twin-gui"):
         from twin.embodied import EmbodiedWorld  # imports pybullet and pinocchio: only when asked for
 
-        return EmbodiedWorld(config, rng=rng)
+        settings = twin_config or TwinConfig()
+        if name == "twin-gui":
+            settings = dataclasses.replace(settings, gui=True)
+        return EmbodiedWorld(config, rng=rng, twin_config=settings)
     raise ConfigError(f"world={name!r}: unknown world; allowed: {', '.join(WORLD_NAMES)}")
