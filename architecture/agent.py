@@ -51,6 +51,7 @@ class StepResult:
         samples: points and anti-points added in step 9.
         events: memory events of the iteration.
         trial_ended: a trial ended at this iteration. finished: it ended on the terminal mission.
+        reason: why the world reported failure ("" on success and for intrinsic policies).
     """
 
     iteration: int
@@ -69,6 +70,7 @@ class StepResult:
     events: list[MemoryEvent] = field(default_factory=list)
     trial_ended: bool = False
     finished: bool = False
+    reason: str = ""
 
 
 class Agent:
@@ -153,13 +155,13 @@ class Agent:
         world.set_iteration(0)
         self._observe_sensors(world.reset(), initial=True)
 
-    def _execute(self, world: WorldLike, policy: Policy, events: list[MemoryEvent]) -> tuple[str, bool]:
-        """Runs ``policy``; returns the name actually run and the world's success flag."""
+    def _execute(self, world: WorldLike, policy: Policy, events: list[MemoryEvent]) -> tuple[str, bool, str]:
+        """Runs ``policy``; returns the name actually run, the world's success flag and its failure reason."""
         if policy.role in (TASK, NOVELTY):
             name = policy.name if policy.role == TASK else self.novelty.next_policy(self.rng)
             observation = world.execute(name)
             self._observe_sensors(observation)
-            return name, bool(observation.info.get("success", True))
+            return name, bool(observation.info.get("success", True)), str(observation.info.get("reason", ""))
         if policy.role == EFFECTANCE and self.internal is not None:
             subgoal = self.internal.run_policy(self.memory)
             if subgoal is not None:
@@ -174,7 +176,7 @@ class Agent:
             for downstream, upstream in self.prospection.run_policy(self.memory, self.store):
                 events.append(MemoryEvent(self.iteration, LINK_CREATED, downstream, "goal", target=upstream,
                                           origin=BOTTOM_UP))
-        return policy.name, True
+        return policy.name, True, ""
 
     def _rewards(self, old_act: dict[str, float], old_x: Percept, new_x: Percept) -> dict[str, float]:
         """Step 7: rewards of goals active before the action (creation order), then of unlinked active drives."""
@@ -213,7 +215,7 @@ class Agent:
                                  self.condition.learning.softmax_temperature, self.rng)
         events: list[MemoryEvent] = []
         old_x = self.perception
-        ran, success = self._execute(world, self.memory.get(selected, Policy), events)      # 4-5
+        ran, success, reason = self._execute(world, self.memory.get(selected, Policy), events)  # 4-5
         new_x = self.perception
         rewards = self._rewards(old_act, old_x, new_x)                                # 6-7
         reported = dict(rewards)
@@ -233,7 +235,7 @@ class Agent:
             self.prospection.update(self.memory, self.store)
         self.iteration_in_trial += 1                                                 # 11
         result = StepResult(self.iteration, self.trial, self.iteration_in_trial, stage, ran, selected, success,
-                            old_x, new_x, dict(self.sensors), reported, old_act, samples, events)
+                            old_x, new_x, dict(self.sensors), reported, old_act, samples, events, reason=reason)
         finished = self.world_finished()
         if self.iteration_in_trial >= self.condition.learning.iterations_per_trial or finished:
             result.trial_ended, result.finished = True, finished

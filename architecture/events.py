@@ -47,6 +47,7 @@ class IterationRecord:
     drive_activations: dict[str, float]
     policy_activations: dict[str, float]
     node_counts: dict[str, int] = field(default_factory=dict)
+    reason: str = ""
 
 
 @dataclass(frozen=True)

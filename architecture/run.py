@@ -221,7 +221,7 @@ def _record(step: StepResult, agent: Agent, counts: dict[str, int]) -> Iteration
         goal_activations={g.name: act.get(g.name, 0.0) for g in memory.of_type(Goal)},
         drive_activations={d.name: act.get(d.name, 0.0) for d in memory.of_type(Drive)},
         policy_activations={p.name: act.get(p.name, 0.0) for p in memory.of_type(Policy)},
-        node_counts=dict(counts))
+        node_counts=dict(counts), reason=step.reason)
 
 
 def _make_agent(config: RunConfig, rng: np.random.Generator) -> Agent:

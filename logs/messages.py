@@ -92,15 +92,10 @@ def percept_msg(record: IterationRecord, fields: tuple[str, ...], stamp_ns: int)
 
 
 def policy_msg(record: IterationRecord, stamp_ns: int) -> Any:
-    """Returns the ``ExecutedPolicy`` message of one iteration.
-
-    ``reason`` is the record's outcome reason when the record carries one (``IterationRecord`` of
-    docs/contracts.md has no such field yet), else empty.
-    """
-    reason = str(getattr(record, "reason", ""))
+    """Returns the ``ExecutedPolicy`` message of one iteration (``reason`` is empty on success)."""
     return _ExecutedPolicy(header=header(stamp_ns), iteration=record.iteration, trial=record.trial,
                            iteration_in_trial=record.iteration_in_trial, stage=record.stage,
-                           policy=record.policy, success=bool(record.success), reason=reason)
+                           policy=record.policy, success=bool(record.success), reason=record.reason)
 
 
 def named_values_msg(iteration: int, trial: int, values: Mapping[str, float], stamp_ns: int) -> Any:

@@ -38,7 +38,8 @@ class SkillContext:
         kinematics: Pinocchio chains of both arms.
         motion: motion settings.
         centre_spots_m: planar table-centre spot per side of the table (``left`` = +y), where place puts fruit.
-        solver: IK solver.
+        solver: IK solver tried first.
+        fallback_solver: IK solver tried when the first one fails (None: no second try).
         ik_settings: IK tolerances.
         ready_q: each arm's parking configuration (torso + 7 joints), computed on first use.
     """
@@ -48,6 +49,7 @@ class SkillContext:
     motion: MotionConfig
     centre_spots_m: dict[Side, tuple[float, float]]
     solver: IkSolver = solve_dls
+    fallback_solver: IkSolver | None = None
     ik_settings: IkSettings = field(default_factory=IkSettings)
     ready_q: dict[Side, Vector] = field(default_factory=dict)
 

@@ -182,20 +182,17 @@ class _PinkTasks:
     limits: list[object] = field(default_factory=list)
 
 
-_PINK_CACHE: dict[int, _PinkTasks] = {}
-
-
 def _pink_tasks(chain: ChainModel, settings: IkSettings) -> _PinkTasks:
     from pink.limits import ConfigurationLimit
     from pink.tasks import FrameTask, PostureTask
 
-    key = id(chain)
-    if key not in _PINK_CACHE:
+    tasks = chain.solver_cache.get("pink")
+    if not isinstance(tasks, _PinkTasks):
         frame = FrameTask(chain.model.frames[chain.tip_frame_id].name, position_cost=1.0,
                           orientation_cost=[0.0, 1.0, 1.0])  # local axes: roll about the approach (x) is free
-        _PINK_CACHE[key] = _PinkTasks(frame, PostureTask(cost=settings.posture_cost),
-                                      [ConfigurationLimit(chain.model)])
-    return _PINK_CACHE[key]
+        tasks = _PinkTasks(frame, PostureTask(cost=settings.posture_cost), [ConfigurationLimit(chain.model)])
+        chain.solver_cache["pink"] = tasks
+    return tasks
 
 
 def _rotation_with_x(axis: Vector, current: pin.SE3) -> Vector:

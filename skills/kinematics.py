@@ -7,9 +7,9 @@ Joint order is Pinocchio's; everything outside this module addresses joints by n
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Final, Literal
+from typing import Any, Final, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -51,6 +51,7 @@ class ChainModel:
         tip_frame_id: frame index of the fingertip.
         lower: lower joint limits in q order.
         upper: upper joint limits in q order.
+        solver_cache: per-chain state an IK solver may keep between calls (e.g. pink's tasks).
     """
 
     side: Side
@@ -60,6 +61,7 @@ class ChainModel:
     tip_frame_id: int
     lower: Vector
     upper: Vector
+    solver_cache: dict[str, Any] = field(default_factory=dict)
 
     def tip_pose(self, q: Vector) -> pin.SE3:
         """Returns the fingertip pose in the robot base frame for chain configuration ``q``."""

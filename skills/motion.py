@@ -13,7 +13,7 @@ from typing import Final
 import numpy as np
 
 from skills.base import SkillContext, SkillFailure
-from skills.ik import DOWN, IkTarget, solve_dls
+from skills.ik import DOWN, IkTarget
 from skills.kinematics import Side, Vector, chain_joint_names
 
 #: Fractions of a joint path at which the collision check samples it.
@@ -51,8 +51,8 @@ def solve(context: SkillContext, side: Side, position_m: Sequence[float], axis: 
     start = chain_q(context, side) if seed is None else seed
     target = IkTarget(np.asarray(position_m, dtype=np.float64), axis, lock_torso)
     solution = context.solver(chain, start, target, context.ik_settings)
-    if not solution.success and context.solver is not solve_dls:
-        fallback = solve_dls(chain, start, target, context.ik_settings)
+    if not solution.success and context.fallback_solver is not None:
+        fallback = context.fallback_solver(chain, start, target, context.ik_settings)
         solution = fallback if fallback.success else solution
     if not solution.success:
         where = ", ".join(f"{v:.3f}" for v in target.position_m)

@@ -128,17 +128,19 @@ def test_attach_release_round_trip(harness: DriverHarness, side: Side) -> None:
     start = next(d for d in driver.detect() if d.name == name).position_m
     names = chain_joint_names(side)
     target = driver.read_joints(names)
-    target[0] = min(target[0] + 0.05, driver.joint_limits(names)[1][0])  # raise the torso: the hand goes up
+    lower, upper = driver.joint_limits(names)
+    step = 0.1 if target[0] < (lower[0] + upper[0]) / 2 else -0.1  # move the torso towards mid-range
+    target[0] += step
     driver.command_joints(names, target)
-    driver.advance(1.0)
+    driver.advance(1.5)
     carried = next(d for d in driver.detect() if d.name == name).position_m
-    assert carried[2] > start[2] + 0.02  # the object moved with the hand
+    assert abs(carried[2] - start[2] - step) < 0.02  # the object moved with the hand
     assert driver.release(side) == name
     assert driver.held_object(side) is None
     assert driver.release(side) is None
     driver.advance(1.0)
     dropped = next(d for d in driver.detect() if d.name == name).position_m
-    assert dropped[2] < carried[2] - 0.05  # no longer held: it fell
+    assert dropped[2] < carried[2] - 0.02  # no longer held: it fell
 
 
 def test_collision_check_flags_an_arm_in_the_table(harness: DriverHarness) -> None:

@@ -12,7 +12,7 @@ from tests.twin_helpers import Situation, arrange_discrete, arrange_twin, discre
 from twin.config import WorldConfig
 from twin.embodied import EmbodiedWorld
 from twin.percept import PERCEPT_FIELDS
-from twin.scene import SceneFrame, robot_description
+from twin.scene import SceneFrame, remove_fruits, robot_description
 from twin.task import Stage
 from twin.world import World
 from twin.worlds import make_world
@@ -55,8 +55,6 @@ def test_failed_preconditions_match_the_discrete_world_on_an_empty_table(world: 
     arrange_discrete(reference, Situation("left", "left"))
     reference.fruits = []
     arrange_twin(world, Situation("left", "left"))
-    from twin.scene import remove_fruits
-
     remove_fruits(world.scene)
     expected = reference.execute(policy)
     got = world.execute(policy)
@@ -69,8 +67,6 @@ def test_ask_nicely_adds_fruit_only_to_an_empty_table(world: EmbodiedWorld) -> N
     arrange_twin(world, Situation("left", "left"))
     refused = world.execute("ask_nicely")
     assert not refused.info["success"] and refused.info["reason"] == "there are fruits on the table"
-    from twin.scene import remove_fruits
-
     remove_fruits(world.scene)
     assert world.execute("ask_nicely").percept[F["fruit_distance"]] < 1.0
     assert 1 <= len(world.fruit_names()) <= 3

@@ -107,3 +107,25 @@ def test_ik_reports_an_unreachable_target_without_raising(urdf_path: Path, solve
     solution = solver(chain, np.zeros(8), IkTarget(np.array([1.6, -0.2, 0.8]), DOWN))  # type: ignore[operator]
     assert not solution.success
     assert solution.position_error_m > 0.2
+
+
+def test_gui_without_a_display_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    from twin.errors import ConfigError
+
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(ConfigError, match="display"):
+        build_scene(TwinConfig(gui=True))
+
+
+def test_twin_config_names_bad_fields() -> None:
+    from skills.config import MotionConfig
+    from twin.errors import ConfigError
+    from twin.twin_config import TwinLayout
+
+    with pytest.raises(ConfigError, match="twin.ik_solver='ikfast'"):
+        TwinConfig(ik_solver="ikfast")
+    with pytest.raises(ConfigError, match="collection_distance_m"):
+        TwinLayout(collection_distance_m=(0.9, 0.5))
+    with pytest.raises(ValueError, match="motion.carry_height_m"):
+        MotionConfig(carry_height_m=-1.0)

@@ -101,7 +101,7 @@ def summarise_condition(name: str, runs: Sequence[RunResult], trials: int,
     finals = window_means(matrix, config.final_first_trial, min(config.final_last_trial, trials))
     final_values = [float(v) for v in finals if np.isfinite(v)]
     level = spread(final_values) if final_values else spread([float("nan")])
-    smoothed = curve_over_seeds(moving_average(matrix, config.smoothing_window_trials)).mean
+    smoothed = curve_over_seeds(moving_average(matrix, config.stable_window_trials)).mean
     counts: dict[str, list[float]] = {}
     for run in runs:
         if run.nodes:

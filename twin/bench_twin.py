@@ -13,8 +13,8 @@ from typing import Any
 import numpy as np
 
 from skills.geometry import side_of
-from skills.ik import DOWN, IkSettings, IkSolution, IkTarget, solve_dls, solve_pink
-from skills.kinematics import ChainModel, Side, chain_joint_names
+from skills.ik import DOWN, IkSettings, IkSolution, IkSolver, IkTarget, solve_dls, solve_pink
+from skills.kinematics import ChainModel, Side, Vector, chain_joint_names
 from skills.motion import ready_configuration
 from twin.config import WorldConfig
 from twin.embodied import EmbodiedWorld
@@ -23,8 +23,10 @@ from twin.scripted import ScriptedClassifier
 from twin.task import Stage
 from twin.twin_config import TwinConfig
 
+DEFAULT_IK_SETTINGS = IkSettings()
 
-def _quiet_world(seed: int, ik_solver: str = "pink") -> EmbodiedWorld:
+
+def _quiet_world(seed: int, ik_solver: str = "dls") -> EmbodiedWorld:
     world = EmbodiedWorld(WorldConfig(), np.random.default_rng(seed), TwinConfig(echo_speech=False,
                                                                                   ik_solver=ik_solver))
     world.set_iteration(iteration_for_stage(Stage.CLASSIFY, world.config))
@@ -64,10 +66,17 @@ class ClassificationBench:
     failures: dict[str, int] = field(default_factory=lambda: defaultdict(int))
     ik_solve_ms: list[float] = field(default_factory=list)
 
+    @property
+    def skill_real_time_factor(self) -> float:
+        """Simulated / wall seconds over skill executions only (resets excluded)."""
+        wall = sum(sum(v) for v in self.skill_wall_s.values())
+        return sum(sum(v) for v in self.skill_sim_s.values()) / wall if wall > 0 else 0.0
+
     def summary(self) -> dict[str, Any]:
         """Medians and rates as plain values."""
         return {
             "trials": self.trials, "classified": self.classified, "real_time_factor": self.real_time_factor,
+            "skill_real_time_factor": self.skill_real_time_factor,
             "trial_wall_s": _stats(self.trial_wall_s),
             "skills": {name: {"wall_s": _stats(self.skill_wall_s[name]), "sim_s": _stats(self.skill_sim_s[name]),
                               "success": f"{ok}/{n}"} for name, (ok, n) in sorted(self.skill_success.items())},
@@ -77,20 +86,23 @@ class ClassificationBench:
 
 
 def bench_classification(trials: int = 20, seed: int = 0, max_steps: int = 20,
-                         ik_solver: str = "pink") -> ClassificationBench:
+                         ik_solver: str = "dls") -> ClassificationBench:
     """Runs ``trials`` trials of :class:`twin.scripted.ScriptedClassifier` on the twin in the classify stage."""
     world = _quiet_world(seed, ik_solver)
     agent = ScriptedClassifier()
     bench = ClassificationBench()
-    solver = world.context.solver
+    def timed(solver: IkSolver) -> IkSolver:
+        def timed_solver(chain: ChainModel, seed: Vector, target: IkTarget,
+                         settings: IkSettings = DEFAULT_IK_SETTINGS) -> IkSolution:
+            solution = solver(chain, seed, target, settings)
+            bench.ik_solve_ms.append(solution.solve_time_s * 1000.0)
+            return solution
+        return timed_solver
 
-    def timed_solver(chain: ChainModel, seed_q: np.ndarray, target: IkTarget,
-                     settings: IkSettings = IkSettings()) -> IkSolution:
-        solution = solver(chain, seed_q, target, settings)
-        bench.ik_solve_ms.append(solution.solve_time_s * 1000.0)
-        return solution
-
-    world.context.solver = timed_solver
+    context = world.context
+    context.solver = timed(context.solver)
+    if context.fallback_solver is not None:
+        context.fallback_solver = timed(context.fallback_solver)
     total_wall = 0.0
     total_sim = 0.0
     try:

@@ -6,9 +6,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from twin.commands import bag, demo, reproduce, run, snapshot
+from twin.commands import bag, bench, demo, reproduce, run, snapshot
 
-COMMANDS = (demo, bag, reproduce, run, snapshot)
+COMMANDS = (reproduce, run, demo, bench, snapshot, bag)
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -14,20 +14,22 @@ from typing import Any
 
 import numpy as np
 
-from skills.base import SkillContext, SkillFailure, SkillResult
+from skills.base import Skill, SkillContext, SkillFailure, SkillResult
 from skills.driver import Detection
 from skills.geometry import closest_fruit, find, other_side, side_of
 from skills.handover import ChangeHands
-from skills.ik import ik_solver
+from skills.ik import IkSolverName, ik_solver
 from skills.interaction import AskNicely, PressButton
-from skills.kinematics import SIDES, RobotKinematics, Side, chain_joint_names
-from skills.motion import LIFT_FALLBACKS_M, move_chain, park, ready_configuration, solve
+from skills.kinematics import SIDES, RobotKinematics, Side
+from skills.motion import move_chain, park, ready_configuration
 from skills.pick_place import PickFruit, PlaceFruit, SortFruit, TestFruit
 from twin.config import WorldConfig
 from twin.discrete import PolicyOutcome
+from twin.experimenter import SETTLE_S, SimExperimenter
 from twin.frames import sim_polar
 from twin.percept import FruitView, SceneView, encode_percept
 from twin.policies import check_policy
+from twin.pybullet_driver import PyBulletDriver
 from twin.robot_model import prepared_robot_urdf
 from twin.scene import (
     FruitSpec,
@@ -41,11 +43,8 @@ from twin.scene import (
 )
 from twin.task import FruitShopTask, Stage
 from twin.twin_config import TwinConfig
-from twin.twin_reset import Arrangement, FruitPlacement, centre_spot_xy, collection_fruits, draw_arrangement
+from twin.twin_reset import Arrangement, centre_spot_xy, collection_fruits, draw_arrangement
 from twin.world import Observation
-
-#: Settling time after a reset or a state restore, so fruit rest and the scale reads steadily.
-SETTLE_S = 0.3
 
 
 class EmbodiedWorld:
@@ -64,21 +63,21 @@ class EmbodiedWorld:
         self.twin_config = twin_config or TwinConfig()
         self.task = FruitShopTask(self.config)
         self.scene = build_scene(self.twin_config)
-        from twin.pybullet_driver import PyBulletDriver  # the driver module needs a built scene's client
-
         self.driver = PyBulletDriver(self.scene, self.twin_config)
         layout = self.twin_config.layout
+        primary: IkSolverName = "pink" if self.twin_config.ik_solver == "pink" else "dls"
         self.context = SkillContext(
             self.driver, RobotKinematics.from_urdf(prepared_robot_urdf(self.twin_config.cache_dir)),
             self.twin_config.motion, {side: centre_spot_xy(layout, side) for side in SIDES},
-            solver=ik_solver("pink" if self.twin_config.ik_solver == "pink" else "dls"))
+            solver=ik_solver(primary), fallback_solver=ik_solver("dls" if primary == "pink" else "pink"))
+        self.experimenter = SimExperimenter(self.scene, self.driver, self.context)
         self.last_skill: SkillResult | None = None
         self._policies: dict[str, Callable[[], PolicyOutcome]] = {
             "pick_fruit": self._pick, "test_fruit": self._test, "accept_fruit": self._accept,
             "discard_fruit": self._discard, "change_hands": self._change_hands, "place_fruit": self._place,
             "ask_nicely": self._ask_nicely, "press_button": self._press_button,
         }
-        self.home()
+        self.experimenter.home()
 
     # ----------------------------------------------------------------- World contract
     @property
@@ -155,62 +154,18 @@ class EmbodiedWorld:
             info["skill_time_s"] = self.last_skill.sim_time_s
         return Observation(encode_percept(view, self.config.percept), self.task.sensors(view).as_dict(), info)
 
-    # ----------------------------------------------------------------- scene control
-    def home(self) -> None:
-        """Drops any grasp and teleports both arms to their parking configurations."""
-        self.driver.release_all()
-        for side in SIDES:
-            self.driver.reset_joints(chain_joint_names(side), ready_configuration(self.context, side))
-
+    # ----------------------------------------------------------------- scene control (the experimenter)
     def arrange(self, arrangement: Arrangement) -> None:
-        """Rebuilds the scene: robot parked, scale moved, fruit created, optional start grasp, light, settle."""
-        self.home()
-        remove_fruits(self.scene)
-        move_scale(self.scene, *arrangement.scale_xy_m)
-        for placement in arrangement.fruits:
-            spawn_fruit(self.scene, placement.spec, self._rest_position(placement))
-        if arrangement.hold_closest:
-            closest = closest_fruit(self.driver.detect())
-            assert closest is not None
-            self.hold(closest.name, side_of(float(closest.position_m[1])))
-        self.driver.set_button_light(arrangement.button_light)
-        self.driver.advance(SETTLE_S)
-
-    def _rest_position(self, placement: FruitPlacement) -> tuple[float, float, float]:
-        scene = self.scene
-        floor = {"scale": scene.scale_top_z_m, "basket_accept": scene.basket_floor_z_m,
-                 "basket_reject": scene.basket_floor_z_m}.get(placement.spot, scene.table_top_z_m)
-        return (placement.xy_m[0], placement.xy_m[1], floor + placement.spec.height_m / 2 + 0.001)
-
-    def hold(self, name: str, side: Side) -> bool:
-        """Puts fruit ``name`` into ``side``'s hand at carry height above where it lies (scene control).
-
-        Returns:
-            False when no carry pose above the fruit is reachable (the fruit then stays where it is).
-        """
-        fruit = find(self.driver.detect(), name)
-        assert fruit is not None
-        motion = self.context.motion
-        x, y = float(fruit.position_m[0]), float(fruit.position_m[1])
-        for drop in LIFT_FALLBACKS_M:
-            try:
-                q = solve(self.context, side, (x, y, motion.carry_height_m - drop),
-                          seed=ready_configuration(self.context, side))
-            except SkillFailure:
-                continue
-            self.driver.reset_joints(chain_joint_names(side), q)
-            tip = self.context.kinematics.chains[side].tip_pose(q).translation
-            place_fruit(self.scene, name, (tip[0], tip[1], tip[2] - motion.grasp_gap_m - fruit.height_m / 2))
-            return self.driver.attach(side, name)
-        return False
+        """Lays out ``arrangement`` (see :meth:`twin.experimenter.SimExperimenter.arrange`)."""
+        self.experimenter.arrange(arrangement)
 
     def add_fruit(self, spec: FruitSpec, xy_m: tuple[float, float]) -> str:
-        """Creates a fruit resting on the table at ``xy_m`` (scene control)."""
-        return spawn_fruit(self.scene, spec, self._rest_position(FruitPlacement(spec, "table", xy_m)))
+        """Creates a fruit resting on the table at ``xy_m``; returns its name."""
+        return self.experimenter.add_fruit(spec, xy_m)
 
     # ----------------------------------------------------------------- skills
-    def _run(self, skill: Any) -> PolicyOutcome:
-        result: SkillResult = skill.run(self.context)
+    def _run(self, skill: Skill) -> PolicyOutcome:
+        result = skill.run(self.context)
         self.last_skill = result
         if not result.success:
             self._recover()
@@ -308,7 +263,7 @@ class EmbodiedWorld:
         count = int(self.rng.integers(1, self.config.reset.ask_nicely_max_fruits + 1))
         layout = self.twin_config.layout
         for placement in collection_fruits(self.rng, layout, count, [], self.scene.fixture_xy_m["scale"]):
-            spawn_fruit(self.scene, placement.spec, self._rest_position(placement))
+            self.experimenter.add(placement)
         self.rng.uniform()  # the reference always draws the extra-fruit chance, and adds none
         self.driver.advance(SETTLE_S)
         return outcome
@@ -347,11 +302,7 @@ class EmbodiedWorld:
         for fruit in state["fruits"]:
             spec = FruitSpec(fruit["shape"], float(fruit["size_m"]), float(fruit["mass_kg"]))
             name = spawn_fruit(self.scene, spec, fruit["position_m"])
-            body = self.scene.fruits[name][0]
-            from twin.scene import pb
-
-            pb.resetBasePositionAndOrientation(body, fruit["position_m"], fruit["orientation_xyzw"],
-                                               physicsClientId=self.scene.client)
+            place_fruit(self.scene, name, fruit["position_m"], fruit["orientation_xyzw"])
         for side in SIDES:
             held = state["held"].get(side)
             if held is not None:

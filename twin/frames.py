@@ -6,8 +6,6 @@ REP-103 has +y = left. So the SIM lateral coordinate is ``-y`` and the forward c
 
 from __future__ import annotations
 
-import math
-
 from twin.discrete import polar_from_xy
 
 
@@ -15,7 +13,3 @@ def sim_polar(x_m: float, y_m: float) -> tuple[float, float]:
     """Returns (distance, SIM angle) of the REP-103 table point (x forward, y left)."""
     return polar_from_xy(-y_m, x_m)
 
-
-def world_xy(distance_m: float, sim_angle_rad: float) -> tuple[float, float]:
-    """Returns the REP-103 (x, y) of a point given by its distance and SIM angle (inverse of :func:`sim_polar`)."""
-    return distance_m * math.cos(sim_angle_rad), -distance_m * math.sin(sim_angle_rad)

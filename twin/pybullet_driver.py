@@ -16,6 +16,7 @@ import numpy.typing as npt
 
 from skills.driver import Detection, ObjectKind
 from skills.kinematics import SIDES, Side
+from twin.collision import first_collision
 from twin.scene import BASKET_WALL_M, SCALE_PLATE_HEIGHT_M, Scene, pb
 from twin.twin_config import TwinConfig
 
@@ -27,10 +28,6 @@ BUTTON_SPRING_FORCE_N: Final[float] = 3.0
 BUTTON_PRESSED_BELOW_M: Final[float] = -0.005
 LIGHT_ON_RGBA: Final[tuple[float, ...]] = (1.0, 0.85, 0.1, 1.0)
 LIGHT_OFF_RGBA: Final[tuple[float, ...]] = (0.25, 0.25, 0.25, 1.0)
-#: Arm links checked against fixtures, and the self-collision pairs (left forearm/hand vs right forearm/hand,
-#: forearms/hands vs torso and base).
-CHECKED_ARM_LINKS: Final[tuple[int, ...]] = (3, 4, 5, 6, 7)
-OBSTACLES: Final[tuple[str, ...]] = ("table", "scale", "basket_accept", "basket_reject", "button")
 
 
 def _hand_link(side: Side) -> str:
@@ -248,33 +245,10 @@ class PyBulletDriver:
             pb.resetJointState(self._robot, index, float(value), physicsClientId=self._client)
         moving = tuple(side for side in SIDES if any(n.startswith(f"arm_{side}_") for n in names))
         try:
-            return self._first_collision(moving, allowed)
+            return first_collision(self.scene, moving, allowed, self.config.motion.collision_tolerance_m)
         finally:
             for index, state in zip(indices, saved, strict=True):
                 pb.resetJointState(self._robot, index, state[0], state[1], physicsClientId=self._client)
-
-    def _first_collision(self, moving: Sequence[Side], allowed: Sequence[str]) -> str:
-        tolerance = -self.config.motion.collision_tolerance_m
-        robot, client, joints = self._robot, self._client, self.scene.joint_index
-        arm_links = {side: [joints[f"arm_{side}_{i}_joint"] for i in CHECKED_ARM_LINKS] for side in SIDES}
-        for side in moving:
-            for link in arm_links[side]:
-                for obstacle in OBSTACLES:
-                    if obstacle in allowed:
-                        continue
-                    if pb.getClosestPoints(robot, self.scene.fixtures[obstacle], tolerance, linkIndexA=link,
-                                           physicsClientId=client):
-                        return f"arm_{side} link {link} hits the {obstacle}"
-                for body_link in (-1, joints["torso_lift_joint"]):
-                    if link >= joints[f"arm_{side}_5_joint"] and pb.getClosestPoints(
-                            robot, robot, tolerance, linkIndexA=link, linkIndexB=body_link, physicsClientId=client):
-                        return f"arm_{side} link {link} hits the robot body"
-        for left in arm_links["left"]:
-            for right in arm_links["right"]:
-                if pb.getClosestPoints(robot, robot, tolerance, linkIndexA=left, linkIndexB=right,
-                                       physicsClientId=client):
-                    return "the arms hit each other"
-        return ""
 
     # ------------------------------------------------------------------ speech and scene control
     def say(self, text: str) -> None:

@@ -5,8 +5,8 @@ Definitions (also written into the report):
 * final level: per seed, the mean iterations per trial over trials ``final_first_trial``..``final_last_trial``
   (1-based, inclusive; 651-750 by default = the last 100 of 750); the condition's level is the mean over seeds,
   its spread the sample std (ddof=1) and min-max over seeds.
-* stable trial: on the smoothed mean curve (per-seed centred moving average, then mean over seeds), the first
-  trial t such that every trial from t to the last analysed trial lies within ``stable_tolerance`` × level of
+* stable trial: on the mean curve smoothed over ``stable_window_trials`` (per-seed centred moving average, then
+  mean over seeds), the first trial t such that every trial from t to the last analysed trial lies within ``stable_tolerance`` × level of
   the level.
 """
 
@@ -33,7 +33,9 @@ class AnalysisConfig:
     """Choices of the analysis and the issue's pass thresholds.
 
     Attributes:
-        smoothing_window_trials: centred moving average over this many trials for Fig. 4 and the stable trial.
+        smoothing_window_trials: centred moving average over this many trials for Fig. 4.
+        stable_window_trials: centred moving average over this many trials for the stable trial (wider than
+            Fig. 4's, so that trial-to-trial noise of a few iterations does not leave the 10 % band).
         final_first_trial: first trial of the final window (1-based, inclusive).
         final_last_trial: last trial of the final window (1-based, inclusive).
         stable_tolerance: relative band around the final level for the stable trial.
@@ -45,6 +47,7 @@ class AnalysisConfig:
     """
 
     smoothing_window_trials: int = 10
+    stable_window_trials: int = 50
     final_first_trial: int = 651
     final_last_trial: int = 750
     stable_tolerance: float = 0.10
@@ -55,7 +58,8 @@ class AnalysisConfig:
     grid_points: int = 21
 
     def __post_init__(self) -> None:
-        for name in ("smoothing_window_trials", "final_first_trial", "final_last_trial", "grid_points"):
+        for name in ("smoothing_window_trials", "stable_window_trials", "final_first_trial", "final_last_trial",
+                     "grid_points"):
             value = getattr(self, name)
             if isinstance(value, bool) or not isinstance(value, int) or value < 1:
                 raise ConfigError(f"analysis.{name}={value!r}: expected an integer >= 1")
@@ -156,8 +160,9 @@ def summary_dict(summaries: Mapping[str, ConditionSummary], checks: Sequence[Che
             "final_window_trials": [config.final_first_trial, config.final_last_trial],
             "final_level": "per seed mean iterations per trial over the final window (1-based, inclusive); "
                            "mean, sample std (ddof=1), min and max over seeds",
-            "stable_trial": f"first trial t such that the smoothed mean stays within {config.stable_tolerance:g} "
-                            "x final level of the final level for every trial from t on",
+            "stable_trial": f"first trial t such that the mean curve, smoothed over {config.stable_window_trials} "
+                            f"trials, stays within {config.stable_tolerance:g} x final level of the final level "
+                            "for every trial from t on",
             "smoothing": f"centred moving average over {config.smoothing_window_trials} trials per seed, "
                          "window shrinking at the ends, then mean over seeds",
             "band": "standard error of the mean over seeds (sample std ddof=1 / sqrt(seeds))",
@@ -245,7 +250,8 @@ def render_report(summaries: Mapping[str, ConditionSummary], checks: Sequence[Ch
         "",
         f"Final level: per seed, the mean over trials {config.final_first_trial}–{config.final_last_trial} "
         "(1-based, inclusive); mean, sample standard deviation (ddof = 1) and range over seeds. "
-        f"Stable from trial: the first trial t such that the smoothed mean stays within "
+        f"Stable from trial: the first trial t such that the mean curve, smoothed over "
+        f"{config.stable_window_trials} trials, stays within "
         f"{config.stable_tolerance * 100:g} % of the final level for every trial from t to the last analysed "
         "trial. Paper values are read from its text (baseline ≈ 4, full ≈ 5, top-down ≈ 11).",
         "",

@@ -8,10 +8,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from architecture.config import builtin_condition
-from architecture.run import DONE_FILE, MEMORY_DIR, RunConfig, resume, run, run_rng
-from twin.config import WorldConfig
-from twin.worlds import make_world
+from architecture.run import DONE_FILE, MEMORY_DIR
+from twin.commands.run import RunCommandConfig, run_command
 
 LOOP_FILE = "loop.json"
 
@@ -29,17 +27,7 @@ def run_one(condition: str, seed: int, trials: int, run_dir: Path, world: str = 
     Returns:
         True when the run reached its trial target (``DONE`` written).
     """
-    world_config = WorldConfig()
-    rng = run_rng(seed)
-    environment = make_world(world, world_config, rng)
-    try:
-        if can_resume(run_dir):
-            result = resume(run_dir, environment, rng=rng, progress=progress)
-        else:
-            config = RunConfig(condition=builtin_condition(condition), seed=seed, trials=trials,
-                               out_dir=str(run_dir), world=world, world_config=world_config.to_dict(),
-                               progress=progress)
-            result = run(config, environment, rng=rng)
-    finally:
-        environment.close()
+    result = run_command(RunCommandConfig(condition=condition, seed=seed, trials=trials, out=str(run_dir),
+                                          resume=str(run_dir) if can_resume(run_dir) else "", world=world,
+                                          progress=progress))
     return result.done

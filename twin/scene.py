@@ -213,11 +213,12 @@ def remove_fruits(scene: Scene) -> None:
     scene.fruits.clear()
 
 
-def place_fruit(scene: Scene, name: str, position_m: npt.ArrayLike) -> None:
-    """Teleports fruit ``name`` upright to ``position_m`` with zero velocity."""
+def place_fruit(scene: Scene, name: str, position_m: npt.ArrayLike,
+                orientation_xyzw: npt.ArrayLike = (0.0, 0.0, 0.0, 1.0)) -> None:
+    """Teleports fruit ``name`` to ``position_m`` (upright unless ``orientation_xyzw`` says otherwise), at rest."""
     body = scene.fruits[name][0]
-    pb.resetBasePositionAndOrientation(body, list(np.asarray(position_m, dtype=float)), [0, 0, 0, 1],
-                                       physicsClientId=scene.client)
+    pb.resetBasePositionAndOrientation(body, list(np.asarray(position_m, dtype=float)),
+                                       list(np.asarray(orientation_xyzw, dtype=float)), physicsClientId=scene.client)
     pb.resetBaseVelocity(body, [0, 0, 0], [0, 0, 0], physicsClientId=scene.client)
 
 

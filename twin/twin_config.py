@@ -101,7 +101,8 @@ class TwinConfig:
         gui: open a PyBullet window (needs a display) instead of headless DIRECT.
         cache_dir: where the prepared robot URDF and generated fruit URDFs go; None means the env var
             ``EMDB_TWIN_CACHE`` or ``~/.cache/emdb-twin``.
-        ik_solver: ``"dls"`` (damped least squares) or ``"pink"`` (pin-pink QP).
+        ik_solver: the IK solver tried first, ``"dls"`` (damped least squares) or ``"pink"`` (pin-pink QP); the
+            other one is the fallback. DLS first measured best inside skills (docs/benchmarks.md).
         echo_speech: print what the robot says (ask_nicely's request).
         scale_settle_s: time the scale needs to read a steady mass.
     """
@@ -111,7 +112,7 @@ class TwinConfig:
     time_step_s: float = 1.0 / 240.0
     gui: bool = False
     cache_dir: Path | None = None
-    ik_solver: str = "pink"
+    ik_solver: str = "dls"
     echo_speech: bool = True
     scale_settle_s: float = 0.4
 

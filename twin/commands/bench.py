@@ -1,0 +1,91 @@
+"""``emdb bench``: the speed budgets of the issues, measured on this machine."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from architecture.bench import bench_containment, bench_eval_one_point, bench_train_call
+from twin.bench import bench_iteration, bench_run
+
+
+@dataclass(frozen=True)
+class BenchConfig:
+    """Which benchmarks to run.
+
+    Attributes:
+        mind: perceptual classes, one iteration, and a whole 750-trial baseline run.
+        twin: the PyBullet twin (IK solvers, skills, a scripted classification trial).
+        logs: bag-recording overhead (discrete and twin runs).
+        twin_trials: scripted trials timed on the twin.
+        out: optional JSON file for the results.
+    """
+
+    mind: bool = True
+    twin: bool = False
+    logs: bool = False
+    twin_trials: int = 10
+    out: str = ""
+
+
+def machine() -> dict[str, Any]:
+    """Cores, processor and Python of this machine."""
+    cpu = ""
+    cpuinfo = Path("/proc/cpuinfo")
+    if cpuinfo.exists():
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    return {"cores": os.cpu_count(), "cpu": cpu or platform.processor(), "python": platform.python_version()}
+
+
+def run_bench(config: BenchConfig) -> dict[str, Any]:
+    """Runs the chosen benchmarks, printing each result as it comes; returns them as JSON-friendly values."""
+    results: dict[str, Any] = {"machine": machine()}
+    print(f"machine: {results['machine']}")
+    if config.mind:
+        timings = [bench_eval_one_point(), bench_train_call(), bench_containment(), bench_iteration()]
+        for timing in timings:
+            print(timing)
+        whole = bench_run("baseline", 750)
+        print(whole)
+        results["mind"] = [vars(t) for t in timings] + [vars(whole)]
+    if config.twin:
+        from twin.bench_twin import run_twin_benchmarks
+
+        results["twin"] = run_twin_benchmarks(trials=config.twin_trials)
+        print(json.dumps(results["twin"], indent=1))
+    if config.logs:
+        from logs.bench import bench_discrete_recording, bench_twin_recording
+
+        recordings = [bench_discrete_recording(), bench_twin_recording()]
+        for recording in recordings:
+            print(recording)
+        results["logs"] = [vars(r) for r in recordings]
+    if config.out:
+        Path(config.out).write_text(json.dumps(results, indent=1, default=str))
+    return results
+
+
+def _main(args: argparse.Namespace) -> int:
+    run_bench(BenchConfig(mind=not args.no_mind, twin=args.twin or args.all, logs=args.logs or args.all,
+                          twin_trials=args.twin_trials, out=args.out))
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Adds ``emdb bench``."""
+    parser = subparsers.add_parser("bench", help="measure the speed budgets (mind; --twin, --logs, --all)")
+    parser.add_argument("--twin", action="store_true", help="also benchmark the PyBullet twin")
+    parser.add_argument("--logs", action="store_true", help="also benchmark bag recording")
+    parser.add_argument("--all", action="store_true", help="everything")
+    parser.add_argument("--no-mind", action="store_true", help="skip the mind benchmarks")
+    parser.add_argument("--twin-trials", type=int, default=10, help="scripted trials timed on the twin")
+    parser.add_argument("--out", default="", help="write the results as JSON to this file")
+    parser.set_defaults(func=_main)
