@@ -5,9 +5,9 @@ Definitions (also written into the report):
 * final level: per seed, the mean iterations per trial over trials ``final_first_trial``..``final_last_trial``
   (1-based, inclusive; 651-750 by default = the last 100 of 750); the condition's level is the mean over seeds,
   its spread the sample std (ddof=1) and min-max over seeds.
-* stable trial: on the mean curve smoothed over ``stable_window_trials`` (per-seed centred moving average, then
-  mean over seeds), the first trial t such that every trial from t to the last analysed trial lies within ``stable_tolerance`` × level of
-  the level.
+* stable trial: on the mean curve smoothed over ``stable_window_trials`` (per-seed centred moving average,
+  then mean over seeds), the first trial t such that every trial from t to the last analysed trial lies within
+  ``stable_tolerance`` × level of the level.
 """
 
 from __future__ import annotations
