@@ -12,9 +12,9 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev]'
 	touch $(STAMP)
 
-## The main job (for now a scripted discrete-event demo; becomes the paper reproduction).
+## The main job: the paper's experiment (3 conditions x 10 seeds, about 13 min on 2 cores), ending with Fig. 4.
 reproduce: $(STAMP)
-	$(BIN)/emdb demo
+	$(BIN)/emdb reproduce --out runs/reproduction
 
 ## The whole test suite: lint, types, fast tests, then the slow physics tests.
 test: $(STAMP)
