@@ -12,7 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-from twin.figures.activation_areas import AreaSeries, activation_grid, plot_activation_areas
+from twin.figures.activation_areas import (
+    AreaSeries,
+    StateLevel,
+    activation_grid,
+    level_shares,
+    plot_activation_areas,
+    span_of,
+)
 from twin.figures.fig4 import plot_iterations_per_trial
 from twin.figures.goal_graph import plot_goal_graph
 from twin.figures.goal_table import goal_table_markdown, write_goal_table
@@ -191,6 +198,10 @@ def _pick_pnode(run: RunResult, policy: str, prefer_goal: str) -> str:
     return max(preferred or candidates, key=lambda n: n.points).name
 
 
+def _positive_points(source: ClassSource, class_id: int) -> np.ndarray:
+    return np.asarray(source.positive_points(class_id), dtype=np.float64).reshape(-1, PERCEPT_SIZE)
+
+
 def activation_figure(run: RunResult, goals: Sequence[GoalInfo], source: ClassSource, config: AnalysisConfig,
                       path: Path) -> str:
     """Draws Fig. 7 for ``run`` and returns a paragraph saying which nodes and which grid were used.
@@ -198,7 +209,10 @@ def activation_figure(run: RunResult, goals: Sequence[GoalInfo], source: ClassSo
     The goal is the scale-activation goal fed by the classification goal through a bottom-up link if there is
     one, else the first goal whose class fixes scale_active = 1 without fixing the verdict; the P-nodes are
     those of accept_fruit and discard_fruit serving the classification goal (else the ones with most points).
-    The other percept fields sit at the median of the goal's positive points, with the fruit on the scale.
+    The distance/angle grid spans the range of scale distance and angle over the stored positive points of the
+    goal and the P-nodes (where the scale has been perceived); the state axis runs over [0, 1] with the verdict
+    levels of the world config added and drawn as planes. The other percept fields sit at the median of the
+    goal's positive points, with the fruit on the scale.
     """
     classify = find_mission_goal(goals, "classify")
     linked = bottom_up_links_from(goals, classify, is_scale_goal)
@@ -208,34 +222,54 @@ def activation_figure(run: RunResult, goals: Sequence[GoalInfo], source: ClassSo
     if not candidates:
         return "No goal fixing scale_active = 1 was found, so Fig. 7 was not drawn."
     goal = candidates[0]
-    points = np.asarray(source.positive_points(goal.node.class_id), dtype=np.float64).reshape(-1, PERCEPT_SIZE)
-    base = np.median(points, axis=0) if len(points) else np.full(PERCEPT_SIZE, 0.5)
-    base[PERCEPT_FIELDS.index("scale_active")] = 1.0
-    axis = np.linspace(0.0, 1.0, config.grid_points)
     landmarks = PerceptLandmarks.from_world(world_config(run.config))
-    states = np.union1d(axis, [landmarks.scale_state_valid, landmarks.scale_state_invalid])
-    percepts, coords = activation_grid(base, axis, axis, states, fruit_follows_scale=True)
-    series = [AreaSeries(f"goal {goal.gid}: {goal.label}", source.prob_batch(goal.node.class_id, percepts))]
     rng = np.random.default_rng(run.seed)
-    used = [f"goal {goal.gid} `{goal.node.name}` ({goal.label})"]
+    pnodes: list[tuple[str, str, str]] = []
     for policy in ("discard_fruit", "accept_fruit"):
         name = _pick_pnode(run, policy, classify.node.name if classify else "")
-        if not name:
-            continue
-        node = run.nodes[name]
-        label = describe_class(source, node.class_id, landmarks, rng).label or policy
-        series.append(AreaSeries(f"P-node of {policy}: {label}", source.prob_batch(node.class_id, percepts)))
+        if name:
+            label = describe_class(source, run.nodes[name].class_id, landmarks, rng).label or policy
+            pnodes.append((policy, name, label))
+    goal_points = _positive_points(source, goal.node.class_id)
+    stored = [goal_points] + [_positive_points(source, run.nodes[name].class_id) for _, name, _ in pnodes]
+    if not any(len(points) for points in stored):
+        return f"Goal {goal.gid} and its P-nodes store no positive points, so Fig. 7 was not drawn."
+    distance_span = span_of(stored, "scale_distance")
+    angle_span = span_of(stored, "scale_angle")
+    base = np.median(goal_points, axis=0) if len(goal_points) else np.median(np.concatenate(stored), axis=0)
+    base[PERCEPT_FIELDS.index("scale_active")] = 1.0
+    levels = (StateLevel("good", landmarks.scale_state_valid), StateLevel("bad", landmarks.scale_state_invalid))
+    states = np.union1d(np.linspace(0.0, 1.0, config.grid_points), [level.value for level in levels])
+    percepts, coords = activation_grid(base, np.linspace(*distance_span, config.grid_points),
+                                       np.linspace(*angle_span, config.grid_points), states,
+                                       fruit_follows_scale=True)
+    series = [AreaSeries(f"goal {goal.gid}: {goal.label}", source.prob_batch(goal.node.class_id, percepts))]
+    used = [f"goal {goal.gid} `{goal.node.name}` ({goal.label})"]
+    for policy, name, label in pnodes:
+        series.append(AreaSeries(f"P-node of {policy}: {label}",
+                                 source.prob_batch(run.nodes[name].class_id, percepts)))
         used.append(f"P-node `{name}` ({policy}, {label})")
-    plot_activation_areas(coords, series, config.activation_threshold,
+    plot_activation_areas(coords, series, config.activation_threshold, levels,
                           f"Activation areas (> {config.activation_threshold:g}), {run.condition} seed {run.seed}",
                           path)
+    shares = [(item.label, level_shares(coords, item.activations, levels, config.activation_threshold))
+              for item in series]
+    share_text = "; ".join(
+        f"{label}: " + ", ".join(f"{key} {100.0 * value:.0f} %" for key, value in per.items() if np.isfinite(value))
+        for label, per in shares)
     fixed = ", ".join(f"{f} = {base[PERCEPT_FIELDS.index(f)]:.2f}" for f in PERCEPT_FIELDS
                       if f not in ("scale_distance", "scale_angle", "scale_state", "fruit_distance", "fruit_angle"))
     return (f"![Fig. 7]({path.name})\n\nFig. 7 ({run.condition}, seed {run.seed}): {'; '.join(used)}. Grid: "
-            f"{config.grid_points} values in [0, 1] per axis of (scale distance, scale angle, scale state), the "
-            f"verdict levels added to the state axis; fruit "
-            f"distance and angle equal the scale's (fruit on the scale); other fields at the median of the goal's "
-            f"positive points: {fixed}. Points shown where the activation exceeds {config.activation_threshold:g}.")
+            f"{config.grid_points} × {config.grid_points} points over scale distance "
+            f"[{distance_span[0]:.3f}, {distance_span[1]:.3f}] × scale angle [{angle_span[0]:.3f}, "
+            f"{angle_span[1]:.3f}] (normalised; the range of the stored positive points of the goal and the "
+            f"P-nodes, i.e. where the scale was perceived), times {len(states)} scale states: {config.grid_points} "
+            f"in [0, 1] plus the verdict levels good = {landmarks.scale_state_valid:g} and bad = "
+            f"{landmarks.scale_state_invalid:g} (the grey planes). Fruit distance and angle equal the scale's "
+            f"(fruit on the scale); other fields at the median of the goal's positive points: {fixed}. Points "
+            f"shown where the activation exceeds {config.activation_threshold:g}: solid on the verdict planes (the "
+            f"states the robot perceives with the scale on), faint between them (network extrapolation). Share of "
+            f"active grid points per plane and between them: {share_text}.")
 
 
 def fit_final_window(config: AnalysisConfig, trials: int) -> AnalysisConfig:

@@ -9,14 +9,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
 from twin.config import WorldConfig
 from twin.percept import FruitView, SceneView, encode_percept
 from twin.policies import check_policy
-from twin.task import FruitShopTask, Stage
+from twin.task import FruitShopTask, Situation, Stage
 from twin.world import Observation
 
 
@@ -118,7 +118,9 @@ class DiscreteEventWorld:
         Raises:
             PolicyError: ``policy`` is not one of the eight task policies.
         """
-        outcome = self._policies[check_policy(policy)]()
+        effect = self._policies[check_policy(policy)]
+        reason = self.task.precondition_failure(policy, self.situation())
+        outcome = PolicyOutcome(False, reason) if reason else effect()
         return self._observe(policy, outcome)
 
     def close(self) -> None:
@@ -130,6 +132,15 @@ class DiscreteEventWorld:
         if not self.fruits:
             return None
         return int(np.argmin([f.distance_m for f in self.fruits]))
+
+    def situation(self) -> Situation:
+        """What the preconditions look at now."""
+        held: Literal["left", "right"] | None = None
+        if self.held is not None:
+            held = "left" if self.left_hand else "right"
+        return Situation(held_side=held, held_size_m=None if self.held is None else self.fruits[self.held].size_m,
+                         closest_fruit=self.closest_fruit_index(), fruit_count=len(self.fruits),
+                         scale_on_left=self.scale_angle_rad <= 0.0)
 
     def on_centre_spot(self, fruit: Fruit) -> bool:
         """True when ``fruit`` sits exactly on one of the two table-centre spots."""
@@ -195,27 +206,18 @@ class DiscreteEventWorld:
         fruit.distance_m, fruit.angle_rad = distance_m, angle_rad
         self._release()
 
-    # ----------------------------------------------------------------- the eight policies
+    # ----------------------------------------------------------------- the eight policies' effects
+    # Each runs only after FruitShopTask.precondition_failure found nothing in the way.
     def _pick(self) -> PolicyOutcome:
-        if self.held is not None:
-            return PolicyOutcome(False, "a hand already holds a fruit")
         index = self.closest_fruit_index()
-        if index is None:
-            return PolicyOutcome(False, "no fruit on the table")
-        if self.task.scale_active and index != self.task.tested_fruit:
-            # The reference raises here; the closest fruit is not the one on the active scale.
-            return PolicyOutcome(False, "the closest fruit is not the one on the active scale")
+        assert index is not None
         self._grasp(index)
         self.task.on_pick(index)
         return PolicyOutcome(True)
 
     def _test(self) -> PolicyOutcome:
-        if self.held is None:
-            return PolicyOutcome(False, "no fruit in hand")
-        scale_left = self.scale_angle_rad <= 0.0
-        if self.left_hand != scale_left:
-            return PolicyOutcome(False, "the holding hand is not on the scale's side")
         index = self.held
+        assert index is not None
         self._move_held(self.scale_distance_m, self.scale_angle_rad)
         self.task.on_test(index, self.rng)
         return PolicyOutcome(True)
@@ -229,12 +231,8 @@ class DiscreteEventWorld:
             fruit = self.fruits[tested]
             fruit.distance_m, fruit.angle_rad = layout.basket_distance_m, angle
             self.task.on_sort_from_scale(accept)
-            return PolicyOutcome(True)
-        hand_ok = self.left_hand if accept else self.right_hand
-        if not hand_ok:
-            side = "left" if accept else "right"
-            return PolicyOutcome(False, f"the scale is not active and no fruit is held in the {side} hand")
-        self._move_held(layout.basket_distance_m, angle)
+        else:
+            self._move_held(layout.basket_distance_m, angle)
         return PolicyOutcome(True)
 
     def _accept(self) -> PolicyOutcome:
@@ -244,27 +242,19 @@ class DiscreteEventWorld:
         return self._sort(accept=False)
 
     def _change_hands(self) -> PolicyOutcome:
-        if self.held is None:
-            return PolicyOutcome(False, "no fruit in hand")
-        fruit = self.fruits[self.held]
-        if fruit.size_m > self.config.layout.gripper_limit_m:
-            return PolicyOutcome(False, f"fruit of {fruit.size_m:.3f} m exceeds the gripper limit "
-                                        f"{self.config.layout.gripper_limit_m} m")
+        assert self.held is not None
         self.left_hand, self.right_hand = self.right_hand, self.left_hand
+        fruit = self.fruits[self.held]
         fruit.angle_rad = -fruit.angle_rad
         return PolicyOutcome(True)
 
     def _place(self) -> PolicyOutcome:
-        if self.held is None:
-            return PolicyOutcome(False, "no fruit in hand")
         layout = self.config.layout
         angle = layout.centre_angle_rad if self.left_hand else -layout.centre_angle_rad
         self._move_held(layout.centre_distance_m, angle)
         return PolicyOutcome(True)
 
     def _ask_nicely(self) -> PolicyOutcome:
-        if self.fruits:
-            return PolicyOutcome(False, "there are fruits on the table")
         count = int(self.rng.integers(1, self.config.reset.ask_nicely_max_fruits + 1))
         self.fruits = [self._collection_fruit() for _ in range(count)]
         self.rng.uniform()  # the reference always draws the extra-fruit chance, and adds none

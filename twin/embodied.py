@@ -41,7 +41,7 @@ from twin.scene import (
     remove_fruits,
     spawn_fruit,
 )
-from twin.task import FruitShopTask, Stage
+from twin.task import FruitShopTask, Situation, Stage
 from twin.twin_config import TwinConfig
 from twin.twin_reset import Arrangement, centre_spot_xy, collection_fruits, draw_arrangement
 from twin.world import Observation
@@ -104,7 +104,9 @@ class EmbodiedWorld:
             PolicyError: ``policy`` is not one of the eight task policies.
         """
         self.last_skill = None
-        outcome = self._policies[check_policy(policy)]()
+        effect = self._policies[check_policy(policy)]
+        reason = self.task.precondition_failure(policy, self.situation())
+        outcome = PolicyOutcome(False, reason) if reason else effect()
         return self._observe(policy, outcome)
 
     def close(self) -> None:
@@ -191,15 +193,21 @@ class EmbodiedWorld:
     def _scale_side(self) -> Side:
         return side_of(self.scene.fixture_xy_m["scale"][1])
 
-    def _pick(self) -> PolicyOutcome:
-        if self._holding() is not None:
-            return PolicyOutcome(False, "a hand already holds a fruit")
+    def situation(self) -> Situation:
+        """What the preconditions look at now (from detections and grasp state)."""
+        holding = self._holding()
         closest = closest_fruit(self.driver.detect())
-        if closest is None:
-            return PolicyOutcome(False, "no fruit on the table")
+        return Situation(held_side=None if holding is None else holding[0],
+                         held_size_m=None if holding is None else self.scene.fruits[holding[1]][1].size_m,
+                         closest_fruit=None if closest is None else self._index(closest.name),
+                         fruit_count=len(self.scene.fruits), scale_on_left=self._scale_side() == "left")
+
+    # ----------------------------------------------------------------- the policies' effects
+    # Each runs only after FruitShopTask.precondition_failure found nothing in the way.
+    def _pick(self) -> PolicyOutcome:
+        closest = closest_fruit(self.driver.detect())
+        assert closest is not None
         index = self._index(closest.name)
-        if self.task.scale_active and index != self.task.tested_fruit:
-            return PolicyOutcome(False, "the closest fruit is not the one on the active scale")
         outcome = self._run(PickFruit(closest.name, side_of(float(closest.position_m[1]))))
         if self._holding() is not None:
             self.task.on_pick(index)
@@ -207,11 +215,8 @@ class EmbodiedWorld:
 
     def _test(self) -> PolicyOutcome:
         holding = self._holding()
-        if holding is None:
-            return PolicyOutcome(False, "no fruit in hand")
+        assert holding is not None
         side, name = holding
-        if side != self._scale_side():
-            return PolicyOutcome(False, "the holding hand is not on the scale's side")
         outcome = self._run(TestFruit(side, self.twin_config.scale_settle_s))
         if outcome.success:
             self.task.on_test(self._index(name), self.rng)
@@ -229,8 +234,6 @@ class EmbodiedWorld:
                 self.task.on_pick(tested)  # the fruit left the scale without reaching a basket
             return outcome
         hand: Side = "left" if accept else "right"
-        if self.driver.held_object(hand) is None:
-            return PolicyOutcome(False, f"the scale is not active and no fruit is held in the {hand} hand")
         return self._run(SortFruit(accept, hand, None, table_z))
 
     def _accept(self) -> PolicyOutcome:
@@ -241,24 +244,15 @@ class EmbodiedWorld:
 
     def _change_hands(self) -> PolicyOutcome:
         holding = self._holding()
-        if holding is None:
-            return PolicyOutcome(False, "no fruit in hand")
-        side, name = holding
-        limit = self.config.layout.gripper_limit_m
-        size = self.scene.fruits[name][1].size_m
-        if size > limit:
-            return PolicyOutcome(False, f"fruit of {size:.3f} m exceeds the gripper limit {limit} m")
-        return self._run(ChangeHands(side, limit))
+        assert holding is not None
+        return self._run(ChangeHands(holding[0], self.config.layout.gripper_limit_m))
 
     def _place(self) -> PolicyOutcome:
         holding = self._holding()
-        if holding is None:
-            return PolicyOutcome(False, "no fruit in hand")
+        assert holding is not None
         return self._run(PlaceFruit(holding[0], self.scene.table_top_z_m, self.twin_config.layout.centre_tolerance_m))
 
     def _ask_nicely(self) -> PolicyOutcome:
-        if self.scene.fruits:
-            return PolicyOutcome(False, "there are fruits on the table")
         outcome = self._run(AskNicely())
         count = int(self.rng.integers(1, self.config.reset.ask_nicely_max_fruits + 1))
         layout = self.twin_config.layout

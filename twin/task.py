@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from enum import IntEnum
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -67,6 +67,25 @@ class RewardSensors:
     def as_dict(self) -> dict[str, float]:
         """Returns the sensors keyed by name."""
         return {"place": self.place, "classify": self.classify, "progress": self.progress}
+
+
+@dataclass(frozen=True)
+class Situation:
+    """What the policies' preconditions look at, as each world sees it.
+
+    Attributes:
+        held_side: the hand holding a fruit, or None.
+        held_size_m: size of the held fruit (None when nothing is held).
+        closest_fruit: index of the perceived (closest) fruit, or None when there is none.
+        fruit_count: fruits anywhere in the world (baskets and hands included).
+        scale_on_left: the scale lies on the robot's left side.
+    """
+
+    held_side: Literal["left", "right"] | None
+    held_size_m: float | None
+    closest_fruit: int | None
+    fruit_count: int
+    scale_on_left: bool
 
 
 class FruitShopTask:
@@ -137,6 +156,42 @@ class FruitShopTask:
             self.correctly_rejected = True
         self.scale_state = SCALE_UNTESTED  # paper-era resets the verdict after any accept/discard
         self.scale_active = False
+
+    # ----------------------------------------------------------------- preconditions
+    def precondition_failure(self, policy: str, situation: Situation) -> str:
+        """Returns why ``policy`` cannot run in ``situation`` (reference preconditions), or "" when it can.
+
+        pick: hands empty, a fruit exists, and with an active scale the closest fruit is the tested one; test: a
+        held fruit on the scale's side; accept / discard: an active scale, or a fruit held in the left / right
+        hand; change hands: a held fruit within the gripper limit (inclusive); place: a held fruit; ask nicely:
+        no fruit anywhere; press button: always.
+        """
+        held = situation.held_side
+        if policy == "pick_fruit":
+            if held is not None:
+                return "a hand already holds a fruit"
+            if situation.closest_fruit is None:
+                return "no fruit on the table"
+            if self.scale_active and situation.closest_fruit != self.tested_fruit:
+                return "the closest fruit is not the one on the active scale"
+            return ""
+        if policy in ("accept_fruit", "discard_fruit"):
+            hand = "left" if policy == "accept_fruit" else "right"
+            if self.scale_active or held == hand:
+                return ""
+            return f"the scale is not active and no fruit is held in the {hand} hand"
+        if policy == "ask_nicely":
+            return "there are fruits on the table" if situation.fruit_count else ""
+        if policy == "press_button":
+            return ""
+        if held is None:
+            return "no fruit in hand"
+        if policy == "test_fruit" and (held == "left") != situation.scale_on_left:
+            return "the holding hand is not on the scale's side"
+        limit = self.config.layout.gripper_limit_m
+        if policy == "change_hands" and situation.held_size_m is not None and situation.held_size_m > limit:
+            return f"fruit of {situation.held_size_m:.3f} m exceeds the gripper limit {limit} m"
+        return ""
 
     # ----------------------------------------------------------------- sensors
     @property
