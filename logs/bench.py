@@ -180,8 +180,8 @@ def bench_frame_recording(seconds: float = 60.0, rate_hz: float = 30.0, fruits: 
     the twin's own wall time for the same simulated time.
     """
     from architecture.events import RunStart
-    from logs.replay import pb
     from twin import scene as twin_scene
+    from twin.bullet import pb
     from twin.twin_config import TwinConfig
 
     scene = twin_scene.build_scene(TwinConfig())

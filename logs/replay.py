@@ -23,10 +23,9 @@ from logs import topics
 from logs.bagmeta import BagError
 from logs.reader import iter_messages, open_bag
 from twin import scene as twin_scene
+from twin.bullet import pb
 from twin.errors import ConfigError
 from twin.twin_config import TwinConfig
-
-pb = twin_scene.pb  # the scene module imports pybullet with its start-up banner silenced
 
 #: Where hidden fruits (absent from a frame's /tf) are parked.
 _PARKED_M = (0.0, 0.0, -10.0)

@@ -13,7 +13,8 @@ from PIL import Image
 from architecture.events import TrialRecord
 from logs.bagmeta import BagError
 from logs.recorder import BagRecorder
-from logs.replay import ReplayConfig, _frames, _KinematicScene, pb, replay_bag
+from logs.replay import ReplayConfig, _frames, _KinematicScene, replay_bag
+from twin.bullet import pb
 from twin.cli import main
 from twin.errors import ConfigError
 

@@ -10,8 +10,9 @@ import pytest
 
 from skills.ik import DOWN, IkTarget, solve_dls, solve_pink
 from skills.kinematics import FINGERTIP_OFFSET_M, RobotKinematics, chain_joint_names
+from twin.bullet import pb
 from twin.robot_model import MOVABLE_JOINTS, prepared_robot_urdf, prepared_urdf_text
-from twin.scene import build_scene, pb
+from twin.scene import build_scene
 from twin.twin_config import TwinConfig
 from urdf import TEMPLATES, render_urdf
 

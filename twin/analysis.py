@@ -330,9 +330,11 @@ def analyse(runs: Sequence[RunResult], out_dir: Path, trials: int, config: Analy
                                                           f"{run.seed} (median-performing seed)",
                                                           out_dir / f"goal_graph_{name}.png")
             body = (f"![goal graph](goal_graph_{name}.png)\n\nGoal graph of seed {run.seed}, the median-performing "
-                    f"seed of {name} (mission squares on top; effect goals light blue, top-down sub-goals red, "
-                    "goals learned from a drive green; blue arrows = bottom-up links; goals no mission reaches "
-                    "on the bottom row; intrinsic goals G1–G4 are only in the table).\n\n"
+                    f"seed of {name} (mission boxes on top; effect goals light blue, top-down sub-goals red, "
+                    "goals learned from a drive green; blue arrows = bottom-up links; shaded bands = depth "
+                    "(links from a mission), split into sub-rows so links between goals of one depth point "
+                    "down; goals no mission reaches in the bottom band; intrinsic goals are only in the "
+                    "table).\n\n"
                     + goal_table_markdown(goals, title))
             sections.append((f"Goal graph and goals: {name}", body))
             source = sources[run.seed]

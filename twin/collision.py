@@ -10,7 +10,8 @@ from collections.abc import Sequence
 from typing import Final
 
 from skills.kinematics import SIDES, Side
-from twin.scene import Scene, pb
+from twin.bullet import pb
+from twin.scene import Scene
 
 #: Arm links (by joint number) checked against fixtures and the other arm; from ``arm_X_5`` on also vs the body.
 CHECKED_ARM_LINKS: Final[tuple[int, ...]] = (3, 4, 5, 6, 7)

@@ -16,8 +16,9 @@ import numpy.typing as npt
 
 from skills.driver import Detection, ObjectKind
 from skills.kinematics import SIDES, Side
+from twin.bullet import pb
 from twin.collision import first_collision
-from twin.scene import BASKET_WALL_M, SCALE_PLATE_HEIGHT_M, Scene, pb
+from twin.scene import BASKET_WALL_M, SCALE_PLATE_HEIGHT_M, Scene
 from twin.twin_config import TwinConfig
 
 GRAVITY_M_S2: Final[float] = 9.81

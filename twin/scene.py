@@ -15,14 +15,12 @@ from typing import Final, Literal
 import numpy as np
 import numpy.typing as npt
 
+from twin.bullet import pb
 from twin.errors import ConfigError
 from twin.quiet import c_stdout_silenced
 from twin.robot_model import cache_dir, example_robot_data_dir, prepared_robot_urdf, write_atomically
 from twin.twin_config import TwinConfig, TwinLayout
 from urdf import render_urdf
-
-with c_stdout_silenced(include_stderr=True):
-    import pybullet as pb
 
 FruitShape = Literal["sphere", "cylinder"]
 CYLINDER_LENGTH_RATIO: Final[float] = 0.8

@@ -8,12 +8,12 @@ from typing import Final
 
 import numpy as np
 
+from twin.bullet import pb
 from twin.config import WorldConfig
 from twin.embodied import EmbodiedWorld
 from twin.errors import ConfigError
 from twin.gym_env import iteration_for_stage
 from twin.policies import check_policy
-from twin.scene import pb
 from twin.task import Stage
 from twin.twin_config import TwinConfig
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
+from matplotlib.lines import Line2D
 
 from twin.trial_stats import TrialCurve
 
@@ -62,7 +63,7 @@ def plot_iterations_per_trial(curves: Mapping[str, TrialCurve], stage_boundaries
     axes.set_title(f"Iterations per trial (mean ± s.e. over seeds, {smoothing})")
     handles, labels = axes.get_legend_handles_labels()
     if paper_levels:
-        handles.append(plt.Line2D([], [], color="black", linestyle="--"))
+        handles.append(Line2D([], [], color="black", linestyle="--"))
         labels.append("paper's final level")
     axes.legend(handles, labels, loc="upper right", fontsize=8)
     figure.subplots_adjust(left=0.08, right=0.98, top=0.92, bottom=0.2)

@@ -175,17 +175,20 @@ def order_rows(nodes: Sequence[GraphNode], edges: Sequence[GraphEdge], rows: dic
         sequence = range(1, count) if downward else range(count - 2, -1, -1)
         for row in sequence:
             slot = {key: index for members in order for index, key in enumerate(members)}
-
-            def key_of(key: str, index: int, row: int = row) -> tuple[float, int]:
-                linked = [slot[n] for n in neighbours[key] if (rows[n] < row if downward else rows[n] > row)]
-                return (sum(linked) / len(linked) if linked else float(index), index)
-
-            order[row] = [k for _, k in sorted(((key_of(k, i), k) for i, k in enumerate(order[row])),
-                                               key=lambda item: item[0])]
+            order[row] = _sorted_by_barycentre(order[row], row, downward, slot, neighbours, rows)
         tried = crossings(_slot_positions(order, rows), known)
         if tried < best_crossings:
             best, best_crossings = [list(members) for members in order], tried
     return _transpose(best, best_crossings, rows, known)
+
+
+def _sorted_by_barycentre(members: list[str], row: int, downward: bool, slot: dict[str, int],
+                          neighbours: dict[str, list[str]], rows: dict[str, int]) -> list[str]:
+    def key_of(index: int, key: str) -> tuple[float, int]:
+        linked = [slot[n] for n in neighbours[key] if (rows[n] < row if downward else rows[n] > row)]
+        return (sum(linked) / len(linked) if linked else float(index), index)
+
+    return [key for _, key in sorted(((key_of(i, k), k) for i, k in enumerate(members)), key=lambda item: item[0])]
 
 
 def _transpose(order: list[list[str]], current: int, rows: dict[str, int],
