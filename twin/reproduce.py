@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -138,6 +139,20 @@ def _progress_bars(total_runs: int, done_runs: int, total_trials: int):  # type:
     return runs_bar, trials_bar
 
 
+def _ignore_sigint_when_idle() -> None:
+    """Worker start-up: Ctrl-C is ignored between runs; a run installs its own checkpointing handlers."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """On Ctrl-C: asks every worker to checkpoint and stop (SIGINT), starts no new run, waits for them."""
+    print("\ninterrupted: the runs are writing their checkpoints ...", flush=True)
+    for child in multiprocessing.active_children():
+        if child.pid is not None:
+            os.kill(child.pid, signal.SIGINT)
+    pool.shutdown(wait=True, cancel_futures=True)
+
+
 def run_all(specs: Sequence[RunSpec], jobs: int, run_function: RunFunction = execute_run,
             poll_s: float = 1.0) -> list[tuple[RunSpec, str]]:
     """Runs every spec not yet done in a spawn pool of ``jobs`` processes, with progress bars.
@@ -158,17 +173,21 @@ def run_all(specs: Sequence[RunSpec], jobs: int, run_function: RunFunction = exe
         refresh()
         if todo:
             context = multiprocessing.get_context("spawn")
-            with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=context) as pool:
+            with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=context,
+                                     initializer=_ignore_sigint_when_idle) as pool:
                 futures: dict[Future[None], RunSpec] = {pool.submit(run_function, spec): spec for spec in todo}
                 remaining = set(futures)
-                while remaining:
-                    finished, remaining = wait(remaining, timeout=poll_s, return_when=FIRST_COMPLETED)
-                    for future in finished:
-                        error = future.exception()
-                        if error is not None:
-                            failures.append((futures[future], f"{type(error).__name__}: {error}"))
-                        runs_bar.update(1)
-                    refresh()
+                try:
+                    while remaining:
+                        finished, remaining = wait(remaining, timeout=poll_s, return_when=FIRST_COMPLETED)
+                        for future in finished:
+                            error = future.exception()
+                            if error is not None:
+                                failures.append((futures[future], f"{type(error).__name__}: {error}"))
+                            runs_bar.update(1)
+                        refresh()
+                except KeyboardInterrupt:
+                    _stop_workers(pool)
         refresh()
     finally:
         trials_bar.close()
@@ -207,6 +226,12 @@ def reproduce(config: ReproduceConfig, run_function: RunFunction = execute_run) 
     completed = [load_run(spec.run_dir) for spec in specs if is_done(spec.run_dir)]
     print(f"{len(completed)} of {len(specs)} runs complete; running took {elapsed_s:.1f} s "
           f"with {config.worker_count} processes")
+    failed = {spec.run_dir for spec, _ in failures}
+    stopped = [spec for spec in specs if not is_done(spec.run_dir) and spec.run_dir not in failed]
+    if stopped:
+        raise ReproductionError(
+            f"{len(stopped)} of {len(specs)} runs stopped before their trial target (interrupted); each kept a "
+            "checkpoint and resumes where it stopped when the same command runs again")
     if not completed:
         raise ReproductionError("no run completed: " + "; ".join(f"{s.run_dir.name}: {e}" for s, e in failures))
     outputs = analyse(completed, config.out_dir, config.trials, config.analysis)
