@@ -12,7 +12,7 @@ from logs.reader import open_bag
 from twin.commands.run import RunCommandConfig, run_command
 from twin.config import WorldConfig
 from twin.gym_env import iteration_for_stage
-from twin.scripted import ScriptedClassifier
+from twin.scripted import ScriptedClassifier, run_scripted_trial
 from twin.task import Stage
 from twin.worlds import make_world
 
@@ -26,14 +26,8 @@ def test_scripted_policy_classifies_on_the_twin_from_several_resets() -> None:
     policy = ScriptedClassifier(config.percept)
     try:
         for trial in range(6):
-            observation = world.reset()
-            policy.reset()
-            for _ in range(20):
-                observation = world.execute(policy.act(observation))
-                if observation.sensors["classify"] >= 1.0:
-                    break
-            else:
-                pytest.fail(f"trial {trial}: not classified in 20 steps; last info {observation.info}")
+            outcome = run_scripted_trial(world, policy, 20)
+            assert outcome.classified, f"trial {trial}: not classified in 20 steps; last info {outcome.last.info}"
     finally:
         world.close()
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
-import pytest
 from gymnasium.utils.env_checker import check_env
 
 import twin  # noqa: F401  (registers the env)
@@ -12,7 +11,7 @@ from twin.config import WorldConfig
 from twin.discrete import DiscreteEventWorld
 from twin.gym_env import ENV_ID, iteration_for_stage
 from twin.policies import POLICY_NAMES
-from twin.scripted import ScriptedClassifier
+from twin.scripted import ScriptedClassifier, run_scripted_trial
 from twin.task import Stage
 
 
@@ -71,14 +70,8 @@ def test_scripted_policy_classifies_from_any_reset() -> None:
     world = classify_world(0)
     policy = ScriptedClassifier()
     for seed in range(1000):
-        obs = world.reset(seed=seed)
-        policy.reset()
-        for _ in range(20):
-            obs = world.execute(policy.act(obs))
-            if obs.sensors["classify"] >= 1.0:
-                break
-        else:
-            pytest.fail(f"seed {seed}: not classified in 20 steps; state {obs.info['state']}")
+        outcome = run_scripted_trial(world, policy, 20, seed=seed)
+        assert outcome.classified, f"seed {seed}: not classified in 20 steps; state {outcome.last.info['state']}"
 
 
 def test_gym_env_passes_checker_and_is_deterministic() -> None:

@@ -5,9 +5,11 @@ It reads only the percept and whether its last action succeeded, so it runs on a
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 from twin.config import PerceptBounds
 from twin.percept import PERCEPT_FIELDS
-from twin.world import Observation
+from twin.world import Observation, World
 
 _F = {name: i for i, name in enumerate(PERCEPT_FIELDS)}
 
@@ -49,3 +51,31 @@ class ScriptedClassifier:
             return "change_hands"
         no_fruit = all(x[_F[f]] >= 1.0 for f in ("fruit_distance", "fruit_angle", "fruit_size"))
         return "ask_nicely" if no_fruit else "pick_fruit"
+
+
+@dataclass(frozen=True)
+class TrialOutcome:
+    """How one scripted trial ended.
+
+    Attributes:
+        steps: policies executed.
+        classified: the trial ended on a correct classification.
+        last: the last observation.
+    """
+
+    steps: int
+    classified: bool
+    last: Observation
+
+
+def run_scripted_trial(world: World, policy: ScriptedClassifier, max_steps: int = 20,
+                       seed: int | None = None) -> TrialOutcome:
+    """Resets ``world`` (re-seeded with ``seed`` if given) and runs ``policy`` until a correct classification or
+    ``max_steps`` policies."""
+    observation = world.reset(seed=seed)
+    policy.reset()
+    for step in range(1, max_steps + 1):
+        observation = world.execute(policy.act(observation))
+        if observation.sensors["classify"] >= 1.0:
+            return TrialOutcome(step, True, observation)
+    return TrialOutcome(max_steps, False, observation)

@@ -12,7 +12,7 @@ from tqdm import tqdm
 from twin.config import WorldConfig
 from twin.errors import ConfigError
 from twin.gym_env import iteration_for_stage
-from twin.scripted import ScriptedClassifier
+from twin.scripted import ScriptedClassifier, run_scripted_trial
 from twin.task import Stage
 from twin.worlds import make_world
 
@@ -65,16 +65,9 @@ def run_demo(config: DemoConfig) -> DemoSummary:
     classified = 0
     try:
         for _ in tqdm(range(config.trials), desc="demo trials", disable=not config.progress):
-            observation = world.reset()
-            policy.reset()
-            taken = 0
-            while taken < config.max_steps:
-                observation = world.execute(policy.act(observation))
-                taken += 1
-                if observation.sensors["classify"] >= 1.0:
-                    classified += 1
-                    break
-            steps.append(taken)
+            outcome = run_scripted_trial(world, policy, config.max_steps)
+            steps.append(outcome.steps)
+            classified += outcome.classified
     finally:
         world.close()
     return DemoSummary(tuple(steps), classified)
