@@ -45,6 +45,24 @@ def machine() -> dict[str, Any]:
     return {"cores": os.cpu_count(), "cpu": cpu or platform.processor(), "python": platform.python_version()}
 
 
+def twin_summary_lines(twin: dict[str, Any]) -> list[str]:
+    """Human-readable lines of :func:`twin.bench_twin.run_twin_benchmarks` results."""
+    lines = []
+    for ik in twin["ik"]:
+        solve = ik["solve_ms"]
+        lines.append(f"IK {ik['solver']}: {100 * ik['success_rate']:.1f} % of {ik['targets']} targets solved, median "
+                     f"{solve['median']:.2f} ms, p95 {solve['p95']:.2f} ms, {ik['table_collisions']} touching the table")
+    trials = twin["classification"]
+    wall = trials["trial_wall_s"]
+    lines.append(f"twin scripted trials: {trials['classified']}/{trials['trials']} classified, real-time factor "
+                 f"{trials['real_time_factor']:.1f} (budget >= 10), trial wall median {wall['median']:.2f} s, "
+                 f"max {wall['max']:.2f} s (budget <= 3 s)")
+    for name, skill in trials["skills"].items():
+        lines.append(f"  {name}: wall median {skill['wall_s']['median']:.3f} s, simulated median "
+                     f"{skill['sim_s']['median']:.2f} s, success {skill['success']}")
+    return lines
+
+
 def run_bench(config: BenchConfig) -> dict[str, Any]:
     """Runs the chosen benchmarks, printing each result as it comes; returns them as JSON-friendly values."""
     results: dict[str, Any] = {"machine": machine()}
@@ -60,7 +78,8 @@ def run_bench(config: BenchConfig) -> dict[str, Any]:
         from twin.bench_twin import run_twin_benchmarks
 
         results["twin"] = run_twin_benchmarks(trials=config.twin_trials)
-        print(json.dumps(results["twin"], indent=1))
+        for line in twin_summary_lines(results["twin"]):
+            print(line)
     if config.logs:
         from logs.bench import bench_discrete_recording, bench_twin_recording
 
