@@ -50,8 +50,9 @@ def twin_summary_lines(twin: dict[str, Any]) -> list[str]:
     lines = []
     for ik in twin["ik"]:
         solve = ik["solve_ms"]
-        lines.append(f"IK {ik['solver']}: {100 * ik['success_rate']:.1f} % of {ik['targets']} targets solved, median "
-                     f"{solve['median']:.2f} ms, p95 {solve['p95']:.2f} ms, {ik['table_collisions']} touching the table")
+        lines.append(f"IK {ik['solver']}: {100 * ik['success_rate']:.1f} % of {ik['targets']} targets solved, "
+                     f"median {solve['median']:.2f} ms, p95 {solve['p95']:.2f} ms, "
+                     f"{ik['table_collisions']} touching the table")
     trials = twin["classification"]
     wall = trials["trial_wall_s"]
     lines.append(f"twin scripted trials: {trials['classified']}/{trials['trials']} classified, real-time factor "
