@@ -15,8 +15,8 @@ import numpy as np
 
 from twin.config import WorldConfig
 from twin.percept import FruitView, SceneView, encode_percept
-from twin.policies import check_policy
 from twin.task import FruitShopTask, Situation, Stage
+from twin.task_world import PolicyOutcome, TaskWorld
 from twin.world import Observation
 
 
@@ -35,20 +35,12 @@ class Fruit:
     size_m: float
 
 
-@dataclass(frozen=True)
-class PolicyOutcome:
-    """Result of one policy: whether its precondition held, and why not."""
-
-    success: bool
-    reason: str = ""
-
-
 def polar_from_xy(x_m: float, y_m: float) -> tuple[float, float]:
     """Returns (distance, angle) of a table point with x lateral and y forward (angle = atan(x / y))."""
     return math.hypot(x_m, y_m), math.atan(x_m / y_m)
 
 
-class DiscreteEventWorld:
+class DiscreteEventWorld(TaskWorld):
     """The fast fruit-shop world used for the paper's experiments.
 
     Args:
@@ -79,19 +71,9 @@ class DiscreteEventWorld:
         }
 
     # ----------------------------------------------------------------- World contract
-    @property
-    def stage(self) -> Stage:
-        """The curriculum stage of the current iteration."""
-        return self.task.stage
-
-    def set_iteration(self, iteration: int) -> None:
-        """Sets the global iteration count (curriculum stage)."""
-        self.task.set_iteration(iteration)
-
     def reset(self, seed: int | None = None) -> Observation:
         """Randomises a new trial in the reference's draw order (scale, fruits, extra fruit, holding, button)."""
-        if seed is not None:
-            self.rng = np.random.default_rng(seed)
+        self._reseed(seed)
         layout, reset = self.config.layout, self.config.reset
         rng = self.rng
         self._release()
@@ -111,17 +93,6 @@ class DiscreteEventWorld:
             self._grasp(closest)
         self.button_light = bool(rng.uniform() < reset.button_on_probability)
         return self._observe("reset", PolicyOutcome(True))
-
-    def execute(self, policy: str) -> Observation:
-        """Runs ``policy``; an unmet precondition changes nothing and reports ``success=False`` in ``info``.
-
-        Raises:
-            PolicyError: ``policy`` is not one of the eight task policies.
-        """
-        effect = self._policies[check_policy(policy)]
-        reason = self.task.precondition_failure(policy, self.situation())
-        outcome = PolicyOutcome(False, reason) if reason else effect()
-        return self._observe(policy, outcome)
 
     def close(self) -> None:
         """Nothing to release."""

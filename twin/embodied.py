@@ -24,11 +24,9 @@ from skills.kinematics import SIDES, RobotKinematics, Side
 from skills.motion import move_chain, park, ready_configuration
 from skills.pick_place import PickFruit, PlaceFruit, SortFruit, TestFruit
 from twin.config import WorldConfig
-from twin.discrete import PolicyOutcome
 from twin.experimenter import SETTLE_S, SimExperimenter
 from twin.frames import sim_polar
 from twin.percept import FruitView, SceneView, encode_percept
-from twin.policies import check_policy
 from twin.pybullet_driver import PyBulletDriver
 from twin.robot_model import prepared_robot_urdf
 from twin.scene import (
@@ -41,13 +39,14 @@ from twin.scene import (
     remove_fruits,
     spawn_fruit,
 )
-from twin.task import FruitShopTask, Situation, Stage
+from twin.task import FruitShopTask, Situation
+from twin.task_world import PolicyOutcome, TaskWorld
 from twin.twin_config import TwinConfig
 from twin.twin_reset import Arrangement, centre_spot_xy, collection_fruits, draw_arrangement
 from twin.world import Observation
 
 
-class EmbodiedWorld:
+class EmbodiedWorld(TaskWorld):
     """The fruit shop on the PyBullet twin.
 
     Args:
@@ -80,19 +79,9 @@ class EmbodiedWorld:
         self.experimenter.home()
 
     # ----------------------------------------------------------------- World contract
-    @property
-    def stage(self) -> Stage:
-        """The curriculum stage of the current iteration."""
-        return self.task.stage
-
-    def set_iteration(self, iteration: int) -> None:
-        """Sets the global iteration count (curriculum stage)."""
-        self.task.set_iteration(iteration)
-
     def reset(self, seed: int | None = None) -> Observation:
         """Draws a new trial layout from the generator and builds it in the scene."""
-        if seed is not None:
-            self.rng = np.random.default_rng(seed)
+        self._reseed(seed)
         self.task.reset()
         self.arrange(draw_arrangement(self.rng, self.config, self.twin_config.layout, self.stage))
         return self._observe("reset", PolicyOutcome(True))
@@ -104,10 +93,7 @@ class EmbodiedWorld:
             PolicyError: ``policy`` is not one of the eight task policies.
         """
         self.last_skill = None
-        effect = self._policies[check_policy(policy)]
-        reason = self.task.precondition_failure(policy, self.situation())
-        outcome = PolicyOutcome(False, reason) if reason else effect()
-        return self._observe(policy, outcome)
+        return super().execute(policy)
 
     def close(self) -> None:
         """Disconnects the physics client."""
