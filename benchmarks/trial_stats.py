@@ -1,31 +1,32 @@
-"""Prints the mean iterations per trial over trials 650-750 of run folders (``trials.csv``).
+"""Prints the mean iterations per trial over trials 651-750 of run folders (``trials.csv``), as the report does.
 
-Usage: ``python benchmarks/trial_stats.py RUN_DIR [RUN_DIR ...]`` (trials are 1-based: rows 650..750).
+Usage: ``python benchmarks/trial_stats.py RUN_DIR [RUN_DIR ...] [--first 651] [--last 750]`` (1-based, inclusive).
 """
 
 from __future__ import annotations
 
-import csv
-import sys
+import argparse
 from pathlib import Path
 
 import numpy as np
 
-
-def window_mean(run_dir: Path, first: int = 650, last: int = 750) -> float:
-    """Mean ``iterations`` of trials ``first..last`` (1-based, inclusive) of one run folder."""
-    with (run_dir / "trials.csv").open() as handle:
-        rows = list(csv.DictReader(handle))
-    values = np.array([float(r["iterations"]) for r in rows])
-    return float(values[first - 1:last].mean())
+from twin.run_results import read_trials
+from twin.trial_stats import trial_matrix, window_means
 
 
-def main(paths: list[str]) -> None:
-    means = [window_mean(Path(p)) for p in paths]
-    for path, mean in zip(paths, means, strict=True):
-        print(f"{path}: {mean:.2f}")
-    print(f"mean over {len(means)} runs: {np.mean(means):.2f} (sd {np.std(means):.2f})")
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("runs", nargs="+", type=Path, help="run folders")
+    parser.add_argument("--first", type=int, default=651, help="first trial of the window (1-based)")
+    parser.add_argument("--last", type=int, default=750, help="last trial of the window (1-based, inclusive)")
+    args = parser.parse_args()
+    series = [read_trials(run / "trials.csv")[0] for run in args.runs]
+    means = window_means(trial_matrix(series, args.last), args.first, args.last)
+    for run, mean in zip(args.runs, means, strict=True):
+        print(f"{run}: {mean:.2f}")
+    print(f"mean over {len(means)} runs: {np.nanmean(means):.2f} (sd over runs {np.nanstd(means, ddof=1):.2f}) "
+          f"for trials {args.first}-{args.last}")
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()
