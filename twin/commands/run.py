@@ -16,7 +16,10 @@ from architecture.config import load_condition as load_condition_file
 from architecture.run import RunConfig, RunResult, resume, run, run_rng
 from twin.config import WorldConfig
 from twin.errors import ConfigError, EmdbError
+from twin.run_results import read_trials
 from twin.worlds import WORLD_NAMES, make_world
+
+LAST_TRIALS = 100  # trials summarised when a run ends (the paper's final window is the last 100 of 750)
 
 
 @dataclass(frozen=True)
@@ -119,6 +122,12 @@ def _main(args: argparse.Namespace) -> int:
         return 1
     state = "done" if result.done else ("interrupted (resume with --resume)" if result.interrupted else "stopped")
     print(f"{result.run_dir}: {result.trials} trials, {result.iterations} iterations, {state}")
+    trials_file = Path(result.run_dir) / "trials.csv"
+    if trials_file.exists():
+        iterations = read_trials(trials_file)[0]
+        if iterations.size:
+            last = iterations[-LAST_TRIALS:]
+            print(f"mean iterations per trial over the last {last.size} trials: {last.mean():.2f}")
     return 0
 
 
