@@ -24,8 +24,8 @@ def main() -> None:
     means = window_means(trial_matrix(series, args.last), args.first, args.last)
     for run, mean in zip(args.runs, means, strict=True):
         print(f"{run}: {mean:.2f}")
-    print(f"mean over {len(means)} runs: {np.nanmean(means):.2f} (sd over runs {np.nanstd(means, ddof=1):.2f}) "
-          f"for trials {args.first}-{args.last}")
+    spread = f" (sd over runs {np.nanstd(means, ddof=1):.2f})" if len(means) > 1 else ""
+    print(f"mean over {len(means)} runs: {np.nanmean(means):.2f}{spread} for trials {args.first}-{args.last}")
 
 
 if __name__ == "__main__":
