@@ -32,6 +32,7 @@ import numpy as np
 import torch
 
 from architecture import runtime
+from architecture.validation import Validator
 
 FloatArray = np.ndarray
 
@@ -40,18 +41,7 @@ class ClassifierConfigError(ValueError):
     """A classifier or perceptual-class configuration value is invalid (names the field, value and range)."""
 
 
-def _check_positive_number(name: str, value: object, *, upper_exclusive: float | None = None) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
-        raise ClassifierConfigError(f"{name}={value!r}: expected a finite number")
-    if value <= 0:
-        raise ClassifierConfigError(f"{name}={value!r}: must be > 0")
-    if upper_exclusive is not None and value >= upper_exclusive:
-        raise ClassifierConfigError(f"{name}={value!r}: must be < {upper_exclusive}")
-
-
-def _check_positive_int(name: str, value: object) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-        raise ClassifierConfigError(f"{name}={value!r}: expected an integer >= 1")
+_CHECK = Validator(ClassifierConfigError)
 
 
 @dataclass(frozen=True)
@@ -88,19 +78,18 @@ class ClassifierConfig:
         if not isinstance(sizes, tuple) or len(sizes) < 2:
             raise ClassifierConfigError(f"layer_sizes={sizes!r}: expected a tuple of at least 2 layer widths")
         for index, width in enumerate(sizes):
-            _check_positive_int(f"layer_sizes[{index}]", width)
+            _CHECK.integer(f"layer_sizes[{index}]", width, 1)
         if sizes[-1] != 1:
             raise ClassifierConfigError(f"layer_sizes={sizes!r}: the output layer must have width 1")
-        _check_positive_number("learning_rate", self.learning_rate)
-        _check_positive_number("beta1", self.beta1, upper_exclusive=1.0)
-        _check_positive_number("beta2", self.beta2, upper_exclusive=1.0)
-        _check_positive_number("eps", self.eps)
-        _check_positive_int("epochs", self.epochs)
-        _check_positive_int("batch_size", self.batch_size)
-        _check_positive_int("window", self.window)
-        if not isinstance(self.early_stopping, bool):
-            raise ClassifierConfigError(f"early_stopping={self.early_stopping!r}: expected a bool")
-        _check_positive_number("early_stopping_margin", self.early_stopping_margin, upper_exclusive=2.0)
+        _CHECK.number("learning_rate", self.learning_rate, 0, low_open=True)
+        _CHECK.number("beta1", self.beta1, 0, 1.0, low_open=True, high_open=True)
+        _CHECK.number("beta2", self.beta2, 0, 1.0, low_open=True, high_open=True)
+        _CHECK.number("eps", self.eps, 0, low_open=True)
+        _CHECK.integer("epochs", self.epochs, 1)
+        _CHECK.integer("batch_size", self.batch_size, 1)
+        _CHECK.integer("window", self.window, 1)
+        _CHECK.flag("early_stopping", self.early_stopping)
+        _CHECK.number("early_stopping_margin", self.early_stopping_margin, 0, 2.0, low_open=True, high_open=True)
 
     @property
     def n_params(self) -> int:
@@ -205,7 +194,7 @@ class ClassifierBank:
 
     def __init__(self, config: ClassifierConfig | None = None, initial_capacity: int = 32) -> None:
         runtime.configure_torch()
-        _check_positive_int("initial_capacity", initial_capacity)
+        _CHECK.integer("initial_capacity", initial_capacity, 1)
         self.config = config if config is not None else ClassifierConfig()
         self._layout = _LayerLayout(self.config.layer_sizes)
         self._n = 0

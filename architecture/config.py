@@ -9,11 +9,12 @@ what is allowed.
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final
+
+from architecture.validation import Validator
 
 #: The eight task policies in the paper's Table I order (mirrors ``twin.policies.POLICY_NAMES``).
 TASK_POLICIES: Final[tuple[str, ...]] = ("pick_fruit", "test_fruit", "accept_fruit", "discard_fruit",
@@ -31,23 +32,7 @@ class ArchitectureConfigError(ValueError):
     """A configuration value of the architecture is invalid."""
 
 
-def _number(name: str, value: object, low: float | None = None, high: float | None = None) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
-        raise ArchitectureConfigError(f"{name}={value!r}: expected a finite number")
-    if low is not None and value < low:
-        raise ArchitectureConfigError(f"{name}={value!r}: must be >= {low}")
-    if high is not None and value > high:
-        raise ArchitectureConfigError(f"{name}={value!r}: must be <= {high}")
-
-
-def _integer(name: str, value: object, low: int) -> None:
-    if isinstance(value, bool) or not isinstance(value, int) or value < low:
-        raise ArchitectureConfigError(f"{name}={value!r}: expected an integer >= {low}")
-
-
-def _flag(name: str, value: object) -> None:
-    if not isinstance(value, bool):
-        raise ArchitectureConfigError(f"{name}={value!r}: expected true or false")
+_check = Validator(ArchitectureConfigError)
 
 
 @dataclass(frozen=True)
@@ -75,10 +60,10 @@ class MissionConfig:
             raise ArchitectureConfigError(f"mission.name={self.name!r}: expected a non-empty string")
         if not self.sensor or not isinstance(self.sensor, str):
             raise ArchitectureConfigError(f"mission.sensor={self.sensor!r}: expected a non-empty string")
-        _number(f"mission[{self.name}].weight", self.weight, 0.0)
-        _flag(f"mission[{self.name}].terminal", self.terminal)
-        _number(f"mission[{self.name}].min_eval", self.min_eval, 0.0, 1.0)
-        _number(f"mission[{self.name}].rate", self.rate, 0.0)
+        _check.number(f"mission[{self.name}].weight", self.weight, 0.0)
+        _check.flag(f"mission[{self.name}].terminal", self.terminal)
+        _check.number(f"mission[{self.name}].min_eval", self.min_eval, 0.0, 1.0)
+        _check.number(f"mission[{self.name}].rate", self.rate, 0.0)
 
 
 @dataclass(frozen=True)
@@ -94,7 +79,7 @@ class NoveltyConfig:
     exclude: tuple[str, ...] = ("effectance_policy", "external_effect_policy", "prospection_policy")
 
     def __post_init__(self) -> None:
-        _number("novelty.weight", self.weight, 0.0)
+        _check.number("novelty.weight", self.weight, 0.0)
 
 
 @dataclass(frozen=True)
@@ -116,10 +101,10 @@ class ExternalEffectanceConfig:
     min_confidence: float = 0.95
 
     def __post_init__(self) -> None:
-        _flag("external_effectance.enabled", self.enabled)
-        _number("external_effectance.weight", self.weight, 0.0)
-        _integer("external_effectance.history_size", self.history_size, 1)
-        _number("external_effectance.min_confidence", self.min_confidence, 0.0, 1.0)
+        _check.flag("external_effectance.enabled", self.enabled)
+        _check.number("external_effectance.weight", self.weight, 0.0)
+        _check.integer("external_effectance.history_size", self.history_size, 1)
+        _check.number("external_effectance.min_confidence", self.min_confidence, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -144,13 +129,12 @@ class InternalEffectanceConfig:
     max_depth: int | None = 1
 
     def __post_init__(self) -> None:
-        _flag("internal_effectance.enabled", self.enabled)
-        _number("internal_effectance.weight", self.weight, 0.0)
-        _number("internal_effectance.min_confidence", self.min_confidence, 0.0, 1.0)
-        _number("internal_effectance.policy_confidence", self.policy_confidence, 0.0, 1.0)
-        _number("internal_effectance.threshold_delta", self.threshold_delta, 0.0, 1.0)
-        if self.max_depth is not None:
-            _integer("internal_effectance.max_depth", self.max_depth, 1)
+        _check.flag("internal_effectance.enabled", self.enabled)
+        _check.number("internal_effectance.weight", self.weight, 0.0)
+        _check.number("internal_effectance.min_confidence", self.min_confidence, 0.0, 1.0)
+        _check.number("internal_effectance.policy_confidence", self.policy_confidence, 0.0, 1.0)
+        _check.number("internal_effectance.threshold_delta", self.threshold_delta, 0.0, 1.0)
+        _check.integer("internal_effectance.max_depth", self.max_depth, 1, none_allowed=True)
 
 
 @dataclass(frozen=True)
@@ -175,12 +159,12 @@ class ProspectionConfig:
     pass_on_fetch: bool = False
 
     def __post_init__(self) -> None:
-        _flag("prospection.enabled", self.enabled)
-        _number("prospection.weight", self.weight, 0.0)
-        _number("prospection.min_pnode_rate", self.min_pnode_rate, 0.0, 1.0)
-        _number("prospection.min_goal_rate", self.min_goal_rate, 0.0, 1.0)
-        _flag("prospection.record_every_discard", self.record_every_discard)
-        _flag("prospection.pass_on_fetch", self.pass_on_fetch)
+        _check.flag("prospection.enabled", self.enabled)
+        _check.number("prospection.weight", self.weight, 0.0)
+        _check.number("prospection.min_pnode_rate", self.min_pnode_rate, 0.0, 1.0)
+        _check.number("prospection.min_goal_rate", self.min_goal_rate, 0.0, 1.0)
+        _check.flag("prospection.record_every_discard", self.record_every_discard)
+        _check.flag("prospection.pass_on_fetch", self.pass_on_fetch)
 
 
 @dataclass(frozen=True)
@@ -225,11 +209,11 @@ class LearningConfig:
         for name in ("activity_threshold", "attenuation", "change_tolerance", "goal_min_confidence",
                      "unlearn_factor", "expected_success", "expected_failure", "no_drive_reward",
                      "effect_base_activation"):
-            _number(f"learning.{name}", getattr(self, name), 0.0, 1.0)
-        _number("learning.softmax_temperature", self.softmax_temperature, 1e-6)
+            _check.number(f"learning.{name}", getattr(self, name), 0.0, 1.0)
+        _check.number("learning.softmax_temperature", self.softmax_temperature, 1e-6)
         for name in ("iterations_per_trial", "pnode_history", "goal_history"):
-            _integer(f"learning.{name}", getattr(self, name), 1)
-        _flag("learning.no_change_filter", self.no_change_filter)
+            _check.integer(f"learning.{name}", getattr(self, name), 1)
+        _check.flag("learning.no_change_filter", self.no_change_filter)
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -28,6 +27,7 @@ from typing import Any
 import numpy as np
 
 from architecture.classifier import ClassifierBank, ClassifierConfig, ClassifierConfigError
+from architecture.validation import Validator
 
 BANK_FILE = "classifiers.pt"
 POINTS_FILE = "points.npz"
@@ -54,15 +54,11 @@ class PerceptualClassConfig:
     containment_threshold: float = 0.9
 
     def __post_init__(self) -> None:
-        if isinstance(self.capacity, bool) or not isinstance(self.capacity, int) or self.capacity < 1:
-            raise ClassifierConfigError(f"capacity={self.capacity!r}: expected an integer >= 1")
+        check = Validator(ClassifierConfigError)
+        check.integer("capacity", self.capacity, 1)
         for name, low, high in (("train_margin", 0.0, 2.0), ("clamp_below", 0.0, 1.0),
                                 ("containment_threshold", 0.0, 1.0)):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(float(value)):
-                raise ClassifierConfigError(f"{name}={value!r}: expected a finite number")
-            if not low <= value <= high:
-                raise ClassifierConfigError(f"{name}={value!r}: must lie in [{low}, {high}]")
+            check.number(name, getattr(self, name), low, high)
         if self.containment_threshold <= 0.0:
             raise ClassifierConfigError(
                 f"containment_threshold={self.containment_threshold!r}: must be > 0 (else an empty-rule class "

@@ -34,6 +34,7 @@ from architecture.goals import Goal
 from architecture.nodes import CNode, PNode, Policy
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
 from architecture.snapshot import memory_snapshot
+from architecture.validation import Validator
 from architecture.world_api import WorldLike
 
 CONFIG_FILE = "config.json"
@@ -82,17 +83,12 @@ class RunConfig:
     memory_from: str = ""
 
     def __post_init__(self) -> None:
+        check = Validator(ArchitectureConfigError)
         for name in ("seed", "trials"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 0:
-                raise ArchitectureConfigError(f"run.{name}={value!r}: expected an integer >= 0")
+            check.integer(f"run.{name}", getattr(self, name), 0)
         for name in ("max_iterations", "stop_after_iterations"):
-            value = getattr(self, name)
-            if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < 0):
-                raise ArchitectureConfigError(f"run.{name}={value!r}: expected an integer >= 0 or None")
-        if self.checkpoint_every_trials < 1:
-            raise ArchitectureConfigError(
-                f"run.checkpoint_every_trials={self.checkpoint_every_trials!r}: expected an integer >= 1")
+            check.integer(f"run.{name}", getattr(self, name), 0, none_allowed=True)
+        check.integer("run.checkpoint_every_trials", self.checkpoint_every_trials, 1)
 
     @property
     def run_dir(self) -> Path:

@@ -31,6 +31,7 @@ from logs.bagmeta import CLOCK_SIMULATED, CLOCK_SYNTHETIC, BagError, RunMetadata
 from logs.messages import FrameLike
 from logs.types import bag_typestore
 from twin.errors import ConfigError
+from twin.validation import check_flag, check_int, check_number
 
 if TYPE_CHECKING:
     from rosbags.interfaces import Connection
@@ -72,19 +73,11 @@ class RecorderConfig:
     def __post_init__(self) -> None:
         if self.storage not in STORAGES:
             raise ConfigError(f"bag.storage={self.storage!r}: allowed {', '.join(STORAGES)}")
-        if not isinstance(self.compress, bool):
-            raise ConfigError(f"bag.compress={self.compress!r}: expected true or false")
-        if isinstance(self.segment_trials, bool) or not isinstance(self.segment_trials, int) \
-                or self.segment_trials < 0:
-            raise ConfigError(f"bag.segment_trials={self.segment_trials!r}: expected an integer >= 0")
-        for name in ("segment_seconds", "joint_rate_hz", "iteration_period_s"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not value >= 0.0:
-                raise ConfigError(f"bag.{name}={value!r}: expected a number >= 0")
-        if self.joint_rate_hz <= 0.0:
-            raise ConfigError(f"bag.joint_rate_hz={self.joint_rate_hz!r}: must be > 0")
-        if self.iteration_period_s <= 0.0:
-            raise ConfigError(f"bag.iteration_period_s={self.iteration_period_s!r}: must be > 0")
+        check_flag("bag.compress", self.compress)
+        check_int("bag.segment_trials", self.segment_trials, 0)
+        check_number("bag.segment_seconds", self.segment_seconds, 0, finite=False)
+        for name in ("joint_rate_hz", "iteration_period_s"):
+            check_number(f"bag.{name}", getattr(self, name), 0, low_open=True, finite=False)
 
 
 class _Segment:

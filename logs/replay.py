@@ -26,6 +26,7 @@ from twin import scene as twin_scene
 from twin.bullet import pb
 from twin.errors import ConfigError
 from twin.twin_config import TwinConfig
+from twin.validation import check_int, check_number
 
 #: Where hidden fruits (absent from a frame's /tf) are parked.
 _PARKED_M = (0.0, 0.0, -10.0)
@@ -55,12 +56,9 @@ class CameraConfig:
 
     def __post_init__(self) -> None:
         for name in ("width_px", "height_px"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not 16 <= value <= 4096:
-                raise ConfigError(f"replay.{name}={value!r}: expected an integer in [16, 4096]")
-        if not self.distance_m > 0 or not 1.0 <= self.fov_deg <= 170.0:
-            raise ConfigError(f"replay camera: distance_m={self.distance_m!r} must be > 0 and "
-                              f"fov_deg={self.fov_deg!r} in [1, 170]")
+            check_int(f"replay.{name}", getattr(self, name), 16, 4096)
+        check_number("replay.camera.distance_m", self.distance_m, 0, low_open=True, finite=False)
+        check_number("replay.camera.fov_deg", self.fov_deg, 1, 170)
 
 
 @dataclass(frozen=True)
@@ -86,10 +84,8 @@ class ReplayConfig:
     camera: CameraConfig = field(default_factory=CameraConfig)
 
     def __post_init__(self) -> None:
-        if isinstance(self.speed, bool) or not isinstance(self.speed, (int, float)) or not self.speed > 0:
-            raise ConfigError(f"replay.speed={self.speed!r}: expected a number > 0")
-        if isinstance(self.fps, bool) or not isinstance(self.fps, (int, float)) or not 0 < self.fps <= 240:
-            raise ConfigError(f"replay.fps={self.fps!r}: expected a number in (0, 240]")
+        check_number("replay.speed", self.speed, 0, low_open=True, finite=False)
+        check_number("replay.fps", self.fps, 0, 240, low_open=True)
         if self.video is not None and self.video.suffix.lower() != ".gif":
             raise ConfigError(f"replay.video={str(self.video)!r}: only animated GIF (.gif) is written")
 

@@ -21,7 +21,7 @@ import numpy as np
 from logs import topics
 from logs.bagmeta import BagError
 from logs.reader import iter_messages, open_bag
-from twin.errors import ConfigError
+from twin.validation import check_int, check_number
 
 
 @dataclass(frozen=True)
@@ -41,10 +41,8 @@ class RerunConfig:
     max_iterations: int | None = None
 
     def __post_init__(self) -> None:
-        if not self.percept_tolerance >= 0:
-            raise ConfigError(f"rerun.percept_tolerance={self.percept_tolerance!r}: expected a number >= 0")
-        if self.max_iterations is not None and self.max_iterations < 1:
-            raise ConfigError(f"rerun.max_iterations={self.max_iterations!r}: expected an integer >= 1 or None")
+        check_number("rerun.percept_tolerance", self.percept_tolerance, 0, finite=False)
+        check_int("rerun.max_iterations", self.max_iterations, 1, none_allowed=True)
 
 
 @dataclass(frozen=True)

@@ -13,24 +13,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from twin.errors import ConfigError
-
-
-def _check_number(name: str, value: object, low: float | None = None, high: float | None = None) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{name}={value!r}: expected a number, got {type(value).__name__}")
-    if not math.isfinite(float(value)):
-        raise ConfigError(f"{name}={value!r}: expected a finite number")
-    if low is not None and value < low:
-        raise ConfigError(f"{name}={value!r}: must be >= {low}")
-    if high is not None and value > high:
-        raise ConfigError(f"{name}={value!r}: must be <= {high}")
-
-
-def _check_int(name: str, value: object, low: int | None = None) -> None:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise ConfigError(f"{name}={value!r}: expected an integer, got {type(value).__name__}")
-    if low is not None and value < low:
-        raise ConfigError(f"{name}={value!r}: must be >= {low}")
+from twin.validation import check_flag, check_int, check_number, check_pair
 
 
 @dataclass(frozen=True)
@@ -59,14 +42,14 @@ class PerceptBounds:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            _check_number(f"percept.{f.name}", getattr(self, f.name))
+            check_number(f"percept.{f.name}", getattr(self, f.name))
         for low, high in (("distance_min_m", "distance_max_m"), ("angle_min_rad", "angle_max_rad"),
                           ("size_min_m", "size_max_m")):
             if getattr(self, low) >= getattr(self, high):
                 raise ConfigError(f"percept.{low}={getattr(self, low)!r} must be below percept.{high}="
                                   f"{getattr(self, high)!r}")
         for name in ("scale_state_valid", "scale_state_invalid"):
-            _check_number(f"percept.{name}", getattr(self, name), 0.0, 1.0)
+            check_number(f"percept.{name}", getattr(self, name), 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -87,7 +70,7 @@ class StageConfig:
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
-            _check_int(f"stages.{f.name}", getattr(self, f.name), 0)
+            check_int(f"stages.{f.name}", getattr(self, f.name), 0)
         if not self.explore_scale_off_until <= self.place_until <= self.explore_scale_on_until:
             raise ConfigError(
                 f"stages: thresholds must be non-decreasing, got {self.explore_scale_off_until}, "
@@ -126,22 +109,16 @@ class LayoutConfig:
 
     def __post_init__(self) -> None:
         for name in ("collection_x_m", "collection_y_m", "weighing_x_m", "weighing_y_m", "fruit_size_m"):
-            value = getattr(self, name)
-            if not (isinstance(value, tuple) and len(value) == 2):
-                raise ConfigError(f"layout.{name}={value!r}: expected a (low, high) pair")
-            _check_number(f"layout.{name}[0]", value[0])
-            _check_number(f"layout.{name}[1]", value[1])
-            if value[0] > value[1]:
-                raise ConfigError(f"layout.{name}={value!r}: low must not exceed high")
+            check_pair(f"layout.{name}", getattr(self, name))
         for name in ("collection_y_m", "weighing_y_m"):
             if getattr(self, name)[0] <= 0.0:
                 raise ConfigError(f"layout.{name}={getattr(self, name)!r}: forward range must be > 0")
-        _check_number("layout.basket_distance_m", self.basket_distance_m, 0.0)
-        _check_number("layout.centre_distance_m", self.centre_distance_m, 0.0)
-        _check_number("layout.accept_basket_angle_rad", self.accept_basket_angle_rad, -math.pi, math.pi)
-        _check_number("layout.reject_basket_angle_rad", self.reject_basket_angle_rad, -math.pi, math.pi)
-        _check_number("layout.centre_angle_rad", self.centre_angle_rad, 0.0, math.pi / 2)
-        _check_number("layout.gripper_limit_m", self.gripper_limit_m, 0.0)
+        check_number("layout.basket_distance_m", self.basket_distance_m, 0.0)
+        check_number("layout.centre_distance_m", self.centre_distance_m, 0.0)
+        check_number("layout.accept_basket_angle_rad", self.accept_basket_angle_rad, -math.pi, math.pi)
+        check_number("layout.reject_basket_angle_rad", self.reject_basket_angle_rad, -math.pi, math.pi)
+        check_number("layout.centre_angle_rad", self.centre_angle_rad, 0.0, math.pi / 2)
+        check_number("layout.gripper_limit_m", self.gripper_limit_m, 0.0)
 
 
 @dataclass(frozen=True)
@@ -165,11 +142,11 @@ class ResetConfig:
     valid_fruit_probability: float = 0.5
 
     def __post_init__(self) -> None:
-        _check_int("reset.max_initial_fruits", self.max_initial_fruits, 0)
-        _check_int("reset.ask_nicely_max_fruits", self.ask_nicely_max_fruits, 1)
+        check_int("reset.max_initial_fruits", self.max_initial_fruits, 0)
+        check_int("reset.ask_nicely_max_fruits", self.ask_nicely_max_fruits, 1)
         for name in ("extra_fruit_probability", "start_holding_probability", "button_on_probability",
                      "valid_fruit_probability"):
-            _check_number(f"reset.{name}", getattr(self, name), 0.0, 1.0)
+            check_number(f"reset.{name}", getattr(self, name), 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -198,10 +175,8 @@ class WorldConfig:
                            ("reset", ResetConfig)):
             if not isinstance(getattr(self, name), kind):
                 raise ConfigError(f"world.{name}={getattr(self, name)!r}: expected {kind.__name__}")
-        if not isinstance(self.redraw_scale_state_each_test, bool):
-            raise ConfigError(f"world.redraw_scale_state_each_test={self.redraw_scale_state_each_test!r}: "
-                              "expected true or false")
-        _check_number("world.position_tolerance", self.position_tolerance, 0.0)
+        check_flag("world.redraw_scale_state_each_test", self.redraw_scale_state_each_test)
+        check_number("world.position_tolerance", self.position_tolerance, 0.0)
 
     @staticmethod
     def from_dict(data: dict[str, Any]) -> WorldConfig:

@@ -16,8 +16,8 @@ import numpy as np
 import numpy.typing as npt
 
 from twin.config import WorldConfig
-from twin.errors import ConfigError
 from twin.percept import BINARY_FIELDS, PERCEPT_FIELDS, PERCEPT_SIZE
+from twin.validation import check_int, check_number
 
 FloatArray = npt.NDArray[np.float64]
 
@@ -64,13 +64,9 @@ class DescriptionConfig:
 
     def __post_init__(self) -> None:
         for name in ("agreement", "continuous_spread", "sample_threshold"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not 0.0 <= value <= 1.0:
-                raise ConfigError(f"description.{name}={value!r}: expected a number in [0, 1]")
+            check_number(f"description.{name}", getattr(self, name), 0, 1)
         for name in ("min_points", "sample_count"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"description.{name}={value!r}: expected an integer >= 1")
+            check_int(f"description.{name}", getattr(self, name), 1)
 
 
 @dataclass(frozen=True)

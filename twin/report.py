@@ -21,6 +21,7 @@ from typing import Any
 
 from twin.errors import ConfigError
 from twin.trial_stats import Spread
+from twin.validation import check_int, check_number
 
 #: The experiment's conditions, in report order.
 CONDITION_ORDER: tuple[str, ...] = ("baseline", "top-down", "full")
@@ -60,18 +61,13 @@ class AnalysisConfig:
     def __post_init__(self) -> None:
         for name in ("smoothing_window_trials", "stable_window_trials", "final_first_trial", "final_last_trial",
                      "grid_points"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"analysis.{name}={value!r}: expected an integer >= 1")
+            check_int(f"analysis.{name}", getattr(self, name), 1)
         if self.final_first_trial > self.final_last_trial:
             raise ConfigError(f"analysis.final_first_trial={self.final_first_trial!r} must not exceed "
                               f"analysis.final_last_trial={self.final_last_trial!r}")
         for name in ("stable_tolerance", "full_max", "baseline_max", "topdown_over_full_min",
                      "activation_threshold"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
-                    or value < 0:
-                raise ConfigError(f"analysis.{name}={value!r}: expected a finite number >= 0")
+            check_number(f"analysis.{name}", getattr(self, name), 0)
 
 
 @dataclass(frozen=True)

@@ -21,6 +21,7 @@ from typing import TYPE_CHECKING
 from twin.errors import ConfigError, EmdbError
 from twin.report import CONDITION_ORDER, AnalysisConfig
 from twin.run_results import TRIALS_FILE, is_done, load_run, run_folder_name
+from twin.validation import check_int
 
 if TYPE_CHECKING:
     from twin.analysis import AnalysisOutputs
@@ -73,12 +74,8 @@ class ReproduceConfig:
 
     def __post_init__(self) -> None:
         for name in ("seeds", "trials"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or value < 1:
-                raise ConfigError(f"reproduce.{name}={value!r}: expected an integer >= 1")
-        if self.jobs is not None and (isinstance(self.jobs, bool) or not isinstance(self.jobs, int)
-                                      or self.jobs < 1):
-            raise ConfigError(f"reproduce.jobs={self.jobs!r}: expected an integer >= 1 or None (core count)")
+            check_int(f"reproduce.{name}", getattr(self, name), 1)
+        check_int("reproduce.jobs", self.jobs, 1, none_allowed=True)
         if not self.conditions:
             raise ConfigError("reproduce.conditions=(): name at least one condition")
         for name in self.conditions:

@@ -16,6 +16,7 @@ from twin.gym_env import iteration_for_stage
 from twin.policies import check_policy
 from twin.task import Stage
 from twin.twin_config import TwinConfig
+from twin.validation import check_int
 
 #: Camera views: name -> (target xyz, distance m, yaw deg, pitch deg).
 VIEWS: Final[dict[str, tuple[tuple[float, float, float], float, float, float]]] = {
@@ -55,9 +56,7 @@ class SnapshotConfig:
         for policy in self.policies:
             check_policy(policy)
         for name in ("width", "height"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or not isinstance(value, int) or not 16 <= value <= 4096:
-                raise ConfigError(f"{name}={value!r}: expected an integer in [16, 4096]")
+            check_int(name, getattr(self, name), 16, 4096)
 
 
 def render_view(world: EmbodiedWorld, view: str, width: int, height: int) -> np.ndarray:

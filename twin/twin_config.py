@@ -8,24 +8,12 @@ robot, baskets at |angle| 0.8-1.2 rad).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from skills.config import MotionConfig
 from twin.errors import ConfigError
-
-
-def _check_positive(name: str, value: object) -> None:
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ConfigError(f"{name}={value!r}: expected a finite number > 0")
-
-
-def _check_range(name: str, value: object, low: float, high: float) -> None:
-    if not (isinstance(value, tuple) and len(value) == 2 and all(isinstance(v, (int, float)) for v in value)):
-        raise ConfigError(f"{name}={value!r}: expected a (low, high) pair of numbers")
-    if not low <= value[0] <= value[1] <= high:
-        raise ConfigError(f"{name}={value!r}: expected {low} <= low <= high <= {high}")
+from twin.validation import check_flag, check_number, check_pair
 
 
 @dataclass(frozen=True)
@@ -78,16 +66,15 @@ class TwinLayout:
         for name in ("table_front_x_m", "table_depth_m", "table_width_m", "table_height_m", "centre_distance_m",
                      "centre_angle_rad", "centre_tolerance_m", "scale_size_m", "fruit_clearance_m", "basket_x_m",
                      "basket_lateral_m", "fruit_density_kg_m3"):
-            _check_positive(f"twin.layout.{name}", getattr(self, name))
-        _check_range("twin.layout.scale_x_m", self.scale_x_m, 0.0, 2.0)
-        _check_range("twin.layout.scale_lateral_m", self.scale_lateral_m, 0.0, 1.0)
-        _check_range("twin.layout.collection_distance_m", self.collection_distance_m, 0.2, 1.9)
-        _check_range("twin.layout.collection_angle_rad", self.collection_angle_rad, 0.0, 1.4)
-        _check_range("twin.layout.fruit_size_m", self.fruit_size_m, 0.01, 0.2)
+            check_number(f"twin.layout.{name}", getattr(self, name), 0, low_open=True)
+        check_pair("twin.layout.scale_x_m", self.scale_x_m, 0.0, 2.0)
+        check_pair("twin.layout.scale_lateral_m", self.scale_lateral_m, 0.0, 1.0)
+        check_pair("twin.layout.collection_distance_m", self.collection_distance_m, 0.2, 1.9)
+        check_pair("twin.layout.collection_angle_rad", self.collection_angle_rad, 0.0, 1.4)
+        check_pair("twin.layout.fruit_size_m", self.fruit_size_m, 0.01, 0.2)
         if not (isinstance(self.button_xy_m, tuple) and len(self.button_xy_m) == 2):
             raise ConfigError(f"twin.layout.button_xy_m={self.button_xy_m!r}: expected an (x, y) pair")
-        if not 0.0 <= self.sphere_probability <= 1.0:
-            raise ConfigError(f"twin.layout.sphere_probability={self.sphere_probability!r}: expected [0, 1]")
+        check_number("twin.layout.sphere_probability", self.sphere_probability, 0.0, 1.0)
 
 
 @dataclass(frozen=True)
@@ -121,10 +108,9 @@ class TwinConfig:
             raise ConfigError(f"twin.layout={self.layout!r}: expected TwinLayout")
         if not isinstance(self.motion, MotionConfig):
             raise ConfigError(f"twin.motion={self.motion!r}: expected MotionConfig")
-        _check_positive("twin.time_step_s", self.time_step_s)
-        _check_positive("twin.scale_settle_s", self.scale_settle_s)
+        check_number("twin.time_step_s", self.time_step_s, 0, low_open=True)
+        check_number("twin.scale_settle_s", self.scale_settle_s, 0, low_open=True)
         if self.ik_solver not in ("dls", "pink"):
             raise ConfigError(f"twin.ik_solver={self.ik_solver!r}: allowed 'dls', 'pink'")
         for name in ("gui", "echo_speech"):
-            if not isinstance(getattr(self, name), bool):
-                raise ConfigError(f"twin.{name}={getattr(self, name)!r}: expected true or false")
+            check_flag(f"twin.{name}", getattr(self, name))
