@@ -6,7 +6,13 @@ import argparse
 import sys
 from collections.abc import Sequence
 
+from architecture.classifier import ClassifierConfigError
+from architecture.config import ArchitectureConfigError
 from twin.commands import bag, bench, demo, reproduce, run, snapshot
+from twin.errors import EmdbError
+
+#: Errors that mean bad input (a config value, a name, a file): reported in one line, without a traceback.
+USER_ERRORS = (EmdbError, ArchitectureConfigError, ClassifierConfigError)
 
 COMMANDS = (reproduce, run, demo, bench, snapshot, bag)
 
@@ -31,7 +37,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not hasattr(args, "func"):
         parser.print_help()
         return 2
-    code: int = args.func(args)
+    try:
+        code: int = args.func(args)
+    except USER_ERRORS as error:
+        print(f"emdb {args.command}: {error}", file=sys.stderr)
+        return 1
     return code
 
 

@@ -13,6 +13,7 @@ from twin.errors import ConfigError
 from twin.percept import PERCEPT_SIZE
 from twin.policies import POLICY_NAMES
 from twin.task import Stage
+from twin.validation import check_int
 from twin.world import Observation, World
 from twin.worlds import make_world
 
@@ -50,8 +51,7 @@ class FruitShopEnv(gym.Env[np.ndarray, np.int64]):
 
     def __init__(self, world: str = "discrete", stage: int = int(Stage.CLASSIFY), max_steps: int = 20,
                  config: WorldConfig | None = None) -> None:
-        if isinstance(max_steps, bool) or not isinstance(max_steps, int) or max_steps < 1:
-            raise ConfigError(f"max_steps={max_steps!r}: expected an integer >= 1")
+        check_int("max_steps", max_steps, 1)
         if stage not in {int(s) for s in Stage}:
             raise ConfigError(f"stage={stage!r}: allowed {[int(s) for s in Stage]}")
         self.world_name = world

@@ -10,10 +10,10 @@ import numpy as np
 from tqdm import tqdm
 
 from twin.config import WorldConfig
-from twin.errors import ConfigError
 from twin.gym_env import iteration_for_stage
 from twin.scripted import ScriptedClassifier, run_scripted_trial
 from twin.task import Stage
+from twin.validation import check_int
 from twin.worlds import make_world
 
 
@@ -36,10 +36,8 @@ class DemoConfig:
     progress: bool = True
 
     def __post_init__(self) -> None:
-        if self.trials < 1:
-            raise ConfigError(f"trials={self.trials!r}: must be >= 1")
-        if self.max_steps < 1:
-            raise ConfigError(f"max_steps={self.max_steps!r}: must be >= 1")
+        check_int("demo.trials", self.trials, 1)
+        check_int("demo.max_steps", self.max_steps, 1)
 
 
 @dataclass(frozen=True)
