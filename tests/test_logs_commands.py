@@ -41,7 +41,7 @@ def test_inspect_prints_topics_counts_duration_and_metadata(bag: Path, capsys: p
 
 def test_inspect_of_a_bad_path_fails_with_the_reason(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["inspect", str(tmp_path / "missing")]) == 1
-    assert "missing: no such bag folder" in capsys.readouterr().out
+    assert "missing: no such bag folder" in capsys.readouterr().err
 
 
 def test_plot_reads_trials_and_activations_from_the_bag(bag: Path, tmp_path: Path) -> None:

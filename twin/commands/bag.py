@@ -6,49 +6,35 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from twin.errors import EmdbError
-
 
 def _inspect(args: argparse.Namespace) -> int:
     from logs.inspect import describe_bag
     from logs.reader import open_bag
 
-    try:
-        print(describe_bag(open_bag(Path(args.bag))))
-    except EmdbError as error:
-        print(f"emdb inspect: {error}")
-        return 1
+    print(describe_bag(open_bag(Path(args.bag))))
     return 0
 
 
 def _plot(args: argparse.Namespace) -> int:
     from logs.plot import PlotConfig, plot_bag
 
-    try:
-        out = plot_bag(PlotConfig(bag=Path(args.bag), out=Path(args.out) if args.out else None))
-    except EmdbError as error:
-        print(f"emdb plot: {error}")
-        return 1
+    out = plot_bag(PlotConfig(bag=Path(args.bag), out=Path(args.out) if args.out else None))
     print(f"wrote {out}")
     return 0
 
 
 def _replay(args: argparse.Namespace) -> int:
-    try:
-        if args.on is not None:
-            from logs.rerun import RerunConfig, rerun_on_world
+    if args.on is not None:
+        from logs.rerun import RerunConfig, rerun_on_world
 
-            report = rerun_on_world(RerunConfig(bag=Path(args.bag), world=args.on))
-            print(report.describe())
-            return 0
-        from logs.replay import ReplayConfig, replay_bag
+        report = rerun_on_world(RerunConfig(bag=Path(args.bag), world=args.on))
+        print(report.describe())
+        return 0
+    from logs.replay import ReplayConfig, replay_bag
 
-        summary = replay_bag(ReplayConfig(bag=Path(args.bag), speed=args.speed, gui=args.gui,
-                                          frames_dir=Path(args.frames) if args.frames else None,
-                                          video=Path(args.video) if args.video else None, fps=args.fps))
-    except EmdbError as error:
-        print(f"emdb replay: {error}")
-        return 1
+    summary = replay_bag(ReplayConfig(bag=Path(args.bag), speed=args.speed, gui=args.gui,
+                                      frames_dir=Path(args.frames) if args.frames else None,
+                                      video=Path(args.video) if args.video else None, fps=args.fps))
     print(f"replayed {summary.frames_applied} frames over {summary.bag_duration_s:.2f} s of bag time, "
           f"rendered {summary.frames_rendered}")
     for path in summary.files[-1:] if args.video else summary.files[:1]:

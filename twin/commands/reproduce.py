@@ -7,7 +7,6 @@ import dataclasses
 from pathlib import Path
 from typing import Any
 
-from twin.errors import EmdbError
 from twin.report import CONDITION_ORDER, AnalysisConfig
 from twin.reproduce import ReproduceConfig, reproduce
 
@@ -20,11 +19,7 @@ def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
 
 
 def _main(args: argparse.Namespace) -> int:
-    try:
-        reproduce(config_from_args(args))
-    except EmdbError as error:
-        print(f"emdb reproduce: {error}")
-        return 1
+    reproduce(config_from_args(args))
     return 0
 
 

@@ -11,11 +11,11 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from architecture.config import CONDITION_NAMES, ArchitectureConfigError, ConditionConfig, builtin_condition
+from architecture.config import CONDITION_NAMES, ConditionConfig, builtin_condition
 from architecture.config import load_condition as load_condition_file
 from architecture.run import RunConfig, RunResult, resume, run, run_rng
 from twin.config import WorldConfig
-from twin.errors import ConfigError, EmdbError
+from twin.errors import ConfigError
 from twin.run_results import read_trials
 from twin.worlds import WORLD_NAMES, make_world
 
@@ -115,11 +115,7 @@ def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
 
 
 def _main(args: argparse.Namespace) -> int:
-    try:
-        result = run_command(config_from_args(args))
-    except (EmdbError, ArchitectureConfigError) as error:
-        print(f"emdb run: {error}")
-        return 1
+    result = run_command(config_from_args(args))
     state = "done" if result.done else ("interrupted (resume with --resume)" if result.interrupted else "stopped")
     print(f"{result.run_dir}: {result.trials} trials, {result.iterations} iterations, {state}")
     trials_file = Path(result.run_dir) / "trials.csv"
