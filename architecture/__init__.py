@@ -1,3 +1,1 @@
-"""The e-MDB cognitive architecture (the mind). Imports nothing from twin/, skills/ or logs/."""
-
-from architecture import runtime as _runtime  # noqa: F401  (thread variables before numpy/torch)
+"""The e-MDB cognitive architecture (the mind). Imports nothing from twin/, skills/ or logs/; no import side effects."""

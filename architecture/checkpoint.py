@@ -17,12 +17,12 @@ import numpy as np
 
 from architecture.agent import Agent
 from architecture.memory import LongTermMemory
+from architecture.run_files import LOOP_FILE
 from architecture.world_api import WorldLike
 
 GRAPH_FILE = "graph.json"
 RNG_FILE = "rng.json"
 WORLD_FILE = "world.json"
-LOOP_FILE = "loop.json"
 
 
 def save_checkpoint(folder: Path, agent: Agent, world: WorldLike, rng: np.random.Generator,

@@ -32,13 +32,10 @@ import numpy as np
 import torch
 
 from architecture import runtime
+from architecture.errors import ClassifierConfigError
 from architecture.validation import Validator
 
 FloatArray = np.ndarray
-
-
-class ClassifierConfigError(ValueError):
-    """A classifier or perceptual-class configuration value is invalid (names the field, value and range)."""
 
 
 _CHECK = Validator(ClassifierConfigError)

@@ -14,22 +14,19 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Final
 
+from architecture.errors import ArchitectureConfigError
 from architecture.validation import Validator
 
-#: The eight task policies in the paper's Table I order (mirrors ``twin.policies.POLICY_NAMES``).
+#: The eight task policies in the paper's Table I order (mirrors ``twin.world.policies.POLICY_NAMES``).
 TASK_POLICIES: Final[tuple[str, ...]] = ("pick_fruit", "test_fruit", "accept_fruit", "discard_fruit",
                                          "change_hands", "place_fruit", "ask_nicely", "press_button")
-#: The percept fields in order (mirrors ``twin.percept.PERCEPT_FIELDS``).
+#: The percept fields in order (mirrors ``twin.world.percept.PERCEPT_FIELDS``).
 PERCEPT_FIELDS: Final[tuple[str, ...]] = ("fruit_distance", "fruit_angle", "fruit_size", "scale_distance",
                                           "scale_angle", "scale_active", "scale_state", "fruit_in_left_hand",
                                           "fruit_in_right_hand", "button_light")
 #: Binary channels whose rise by exactly 1 is an "effect" (one effect goal each).
 EFFECT_CHANNELS: Final[tuple[str, ...]] = ("scale_active", "fruit_in_left_hand", "fruit_in_right_hand",
                                            "button_light")
-
-
-class ArchitectureConfigError(ValueError):
-    """A configuration value of the architecture is invalid."""
 
 
 _check = Validator(ArchitectureConfigError)
@@ -333,7 +330,13 @@ def builtin_condition(name: str) -> ConditionConfig:
 
 def load_condition(path: str | Path) -> ConditionConfig:
     """Reads a condition from a TOML file (keys as :meth:`ConditionConfig.from_dict`; ``max_depth = -1`` = none)."""
-    data = tomllib.loads(Path(path).read_text())
+    source = Path(path)
+    try:
+        data = tomllib.loads(source.read_text())
+    except tomllib.TOMLDecodeError as error:
+        raise ArchitectureConfigError(f"condition={str(source)!r}: not valid TOML ({error})") from None
+    except OSError as error:
+        raise ArchitectureConfigError(f"condition={str(source)!r}: cannot be read ({error.strerror})") from None
     internal = data.get("internal_effectance")
     if isinstance(internal, dict) and internal.get("max_depth") == -1:
         internal["max_depth"] = None

@@ -6,6 +6,7 @@ from collections.abc import Iterator
 from typing import Any, TypeVar
 
 from architecture.drives import Drive, ExponentialDrive
+from architecture.errors import ArchitectureError
 from architecture.goals import EffectGoal, Goal, LearnedSpaceGoal, MotiveGoal, PNodeGoal
 from architecture.nodes import CNode, DummyPNode, Need, Node, PNode, Policy, UtilityModel, WorldModel
 
@@ -17,7 +18,7 @@ NODE_CLASSES: dict[str, type[Node]] = {cls.kind: cls for cls in (
 N = TypeVar("N", bound=Node)
 
 
-class MemoryError_(KeyError):
+class MemoryError_(ArchitectureError, KeyError):
     """A node name is unknown or already taken."""
 
 

@@ -26,14 +26,15 @@ from typing import Any
 
 import numpy as np
 
-from architecture.classifier import ClassifierBank, ClassifierConfig, ClassifierConfigError
+from architecture.classifier import ClassifierBank, ClassifierConfig
+from architecture.errors import ArchitectureError, ClassifierConfigError
 from architecture.validation import Validator
 
 BANK_FILE = "classifiers.pt"
 POINTS_FILE = "points.npz"
 
 
-class ClassCapacityError(RuntimeError):
+class ClassCapacityError(ArchitectureError, RuntimeError):
     """A perceptual class's point buffer is full (the reference raises RuntimeError at 15,000 points)."""
 
 

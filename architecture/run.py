@@ -13,7 +13,7 @@ import dataclasses
 import json
 import signal
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -21,31 +21,33 @@ from types import FrameType
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
 from architecture.agent import Agent, StepResult
 from architecture.bootstrap import build_memory
 from architecture.checkpoint import load_memory_into, read_loop, restore_world_and_rng, save_checkpoint
 from architecture.classifier import ClassifierConfig
-from architecture.config import ArchitectureConfigError, ConditionConfig, builtin_condition
+from architecture.config import ConditionConfig, builtin_condition
 from architecture.drives import Drive
+from architecture.errors import ArchitectureConfigError, RunFolderMissingError
 from architecture.events import IterationRecord, RunObserver, RunStart, TrialRecord
 from architecture.goals import Goal
 from architecture.nodes import CNode, PNode, Policy
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
+from architecture.run_files import (
+    CONFIG_FILE,
+    DONE_FILE,
+    EVENTS_FILE,
+    ITERATIONS_FILE,
+    ITERATIONS_HEADER,
+    LOOP_FILE,
+    MEMORY_DIR,
+    MEMORY_SNAPSHOT_FILE,
+    TRIALS_FILE,
+    TRIALS_HEADER,
+)
 from architecture.snapshot import memory_snapshot
 from architecture.validation import Validator
 from architecture.world_api import WorldLike
-
-CONFIG_FILE = "config.json"
-TRIALS_FILE = "trials.csv"
-ITERATIONS_FILE = "iterations.csv"
-EVENTS_FILE = "events.jsonl"
-MEMORY_SNAPSHOT_FILE = "memory.json"
-MEMORY_DIR = "memory"
-DONE_FILE = "DONE"
-TRIALS_HEADER = "iteration,trial,iterations,finished\n"
-ITERATIONS_HEADER = "iteration,trial,stage,policy,success,rewards,n_goals,n_pnodes,n_cnodes\n"
 
 
 @dataclass(frozen=True)
@@ -64,7 +66,6 @@ class RunConfig:
         perceptual_class: point rules of the perceptual classes.
         stop_after_iterations: checkpoint and stop once this many iterations are done in total (tests of resume).
         checkpoint_every_trials: checkpoint every this many trial ends (1 = every trial end).
-        progress: show a tqdm progress bar.
         memory_from: a ``memory/`` folder whose graph and classes the run starts from (a new world, fresh counters).
     """
 
@@ -79,13 +80,12 @@ class RunConfig:
     perceptual_class: PerceptualClassConfig = field(default_factory=PerceptualClassConfig)
     stop_after_iterations: int | None = None
     checkpoint_every_trials: int = 1
-    progress: bool = True
     memory_from: str = ""
 
     def __post_init__(self) -> None:
         check = Validator(ArchitectureConfigError)
-        for name in ("seed", "trials"):
-            check.integer(f"run.{name}", getattr(self, name), 0)
+        check.integer("run.seed", self.seed, 0)
+        check.integer("run.trials", self.trials, 1)
         for name in ("max_iterations", "stop_after_iterations"):
             check.integer(f"run.{name}", getattr(self, name), 0, none_allowed=True)
         check.integer("run.checkpoint_every_trials", self.checkpoint_every_trials, 1)
@@ -105,7 +105,7 @@ class RunConfig:
 
     @staticmethod
     def from_dict(data: dict[str, Any], **overrides: Any) -> RunConfig:
-        """Rebuilds a config written by :meth:`to_dict` (``overrides`` replace fields, e.g. ``progress``)."""
+        """Rebuilds a config written by :meth:`to_dict` (``overrides`` replace fields, e.g. ``trials``)."""
         values: dict[str, Any] = dict(
             condition=ConditionConfig.from_dict(data["architecture"]), seed=int(data["seed"]),
             trials=int(data["trials"]), max_iterations=data.get("max_iterations"), out_dir="",
@@ -133,6 +133,10 @@ class RunResult:
     trials: int
     done: bool
     interrupted: bool
+
+
+#: Called after every trial end with (trials done, trial target); the CLI draws its progress from it.
+ProgressCallback = Callable[[int, int], None]
 
 
 def run_rng(seed: int) -> np.random.Generator:
@@ -226,7 +230,7 @@ def _make_agent(config: RunConfig, rng: np.random.Generator) -> Agent:
 
 
 def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Generator, files: _RunFiles,
-          observers: Sequence[RunObserver]) -> RunResult:
+          observers: Sequence[RunObserver], progress: ProgressCallback | None) -> RunResult:
     run_dir = config.run_dir
     flag = _StopFlag()
     start = RunStart(config.condition.name, config.seed, config.to_dict(), config.world,
@@ -243,8 +247,8 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
         return agent.trial >= config.trials or capped
 
     interrupted = False
-    bar = tqdm(total=config.trials, initial=agent.trial, desc=f"{config.condition.name} seed {config.seed}",
-               unit="trial", disable=not config.progress, leave=False)
+    if progress is not None:
+        progress(agent.trial, config.trials)
     with _signal_handlers(flag):
         while not finished():
             step = agent.step(world)
@@ -263,14 +267,14 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
                 files.write("trials", f"{trial.iteration},{trial.trial},{trial.iterations},{int(trial.finished)}\n")
                 for observer in observers:
                     observer.on_trial_end(trial)
-                bar.update(1)
+                if progress is not None:
+                    progress(agent.trial, config.trials)
                 if agent.trial % config.checkpoint_every_trials == 0:
                     checkpoint()
             stop_now = config.stop_after_iterations is not None and agent.iteration >= config.stop_after_iterations
             if flag.stop or (stop_now and not finished()):
                 interrupted = True
                 break
-    bar.close()
     checkpoint()
     (run_dir / MEMORY_SNAPSHOT_FILE).write_text(json.dumps(memory_snapshot(agent.memory, agent.store,
                                                                            agent.iteration), indent=1))
@@ -284,7 +288,7 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
 
 
 def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = (), *,
-        rng: np.random.Generator | None = None) -> RunResult:
+        rng: np.random.Generator | None = None, progress: ProgressCallback | None = None) -> RunResult:
     """Runs ``config`` on ``world`` from a fresh (or transferred, ``memory_from``) memory.
 
     Args:
@@ -292,6 +296,7 @@ def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = 
         world: the world, built by the caller; it should draw from ``rng``.
         observers: receive copies of every step; they never change the run.
         rng: the run's generator (``run_rng(config.seed)``); made from the seed when omitted.
+        progress: called with (trials done, trial target) at the start and after every trial end.
     """
     rng = rng if rng is not None else run_rng(config.seed)
     run_dir = config.run_dir
@@ -303,12 +308,12 @@ def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = 
         load_memory_into(agent, Path(config.memory_from), with_loop=False)
     agent.start(world)
     files = _RunFiles(run_dir, None)
-    return _loop(config, agent, world, rng, files, observers)
+    return _loop(config, agent, world, rng, files, observers, progress)
 
 
 def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserver] = (), *,
-           rng: np.random.Generator | None = None, progress: bool = True,
-           stop_after_iterations: int | None = None) -> RunResult:
+           rng: np.random.Generator | None = None, progress: ProgressCallback | None = None,
+           stop_after_iterations: int | None = None, trials: int | None = None) -> RunResult:
     """Continues the run in ``run_dir`` from its last checkpoint (same ``trials.csv`` as an uninterrupted run).
 
     Args:
@@ -316,17 +321,48 @@ def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserve
         world: a world of the same kind, drawing from ``rng``; its state is replaced by the checkpoint's.
         observers: as :func:`run`.
         rng: the world's generator; its state is replaced by the checkpoint's.
-        progress: show a progress bar.
+        progress: as :func:`run`.
         stop_after_iterations: stop again after this many iterations in total.
+        trials: a new trial target; above the recorded one it extends the run (``config.json`` is updated), below
+            the trials already done it is refused. None keeps the recorded target.
+
+    Raises:
+        RunFolderMissingError: ``run_dir`` or its checkpoint does not exist.
+        ArchitectureConfigError: ``trials`` is below the trials the run has already done.
     """
     folder = Path(run_dir)
-    data = json.loads((folder / CONFIG_FILE).read_text())
-    config = RunConfig.from_dict(data, out_dir=str(folder), progress=progress,
-                                 stop_after_iterations=stop_after_iterations)
+    data = read_run_config(folder)
+    memory = folder / MEMORY_DIR
+    if not (memory / LOOP_FILE).is_file():
+        raise RunFolderMissingError(f"resume={str(folder)!r}: the run folder has no checkpoint "
+                                    f"({MEMORY_DIR}/{LOOP_FILE}); only a run that was started can be resumed")
+    done_trials = int(read_loop(memory)["agent"]["trial"])
+    if trials is not None:
+        Validator(ArchitectureConfigError).integer("run.trials", trials, max(done_trials, 1))
+        if trials != int(data["trials"]):
+            data = {**data, "trials": trials}
+            (folder / CONFIG_FILE).write_text(json.dumps(data, indent=1))
+            (folder / DONE_FILE).unlink(missing_ok=True)
+    config = RunConfig.from_dict(data, out_dir=str(folder), stop_after_iterations=stop_after_iterations)
     rng = rng if rng is not None else run_rng(config.seed)
     agent = _make_agent(config, rng)
-    memory = folder / MEMORY_DIR
     load_memory_into(agent, memory, with_loop=True)
     restore_world_and_rng(memory, world, rng)
     files = _RunFiles(folder, read_loop(memory)["rows"])
-    return _loop(config, agent, world, rng, files, observers)
+    return _loop(config, agent, world, rng, files, observers, progress)
+
+
+def read_run_config(run_dir: str | Path) -> dict[str, Any]:
+    """The ``config.json`` of a run folder as plain values.
+
+    Raises:
+        RunFolderMissingError: the folder or its ``config.json`` does not exist.
+    """
+    folder = Path(run_dir)
+    if not folder.is_dir():
+        raise RunFolderMissingError(f"resume={str(folder)!r}: no such run folder")
+    path = folder / CONFIG_FILE
+    if not path.is_file():
+        raise RunFolderMissingError(f"resume={str(folder)!r}: not a run folder (no {CONFIG_FILE})")
+    data: dict[str, Any] = json.loads(path.read_text())
+    return data

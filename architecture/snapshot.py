@@ -29,7 +29,7 @@ def _counts(store: ClassStore, cid: int) -> tuple[int, int]:
 
 
 def node_entry(node: Node, memory: LongTermMemory, store: ClassStore) -> dict[str, Any]:
-    """One node of the snapshot (fields as ``twin.run_results.MemoryNode`` reads them)."""
+    """One node of the snapshot (fields as ``twin.experiment.run_folder.MemoryNode`` reads them)."""
     entry: dict[str, Any] = {"name": node.name, "type": node_type(node), "class": node.kind, "origin": node.origin,
                              "inbound": list(node.inbound), "link_origins": dict(node.inbound),
                              "confidence": 0.0, "points": 0, "anti_points": 0, "depth": -1, "policy": "",

@@ -2,7 +2,7 @@
 
 One :class:`Validator` holds the error class its checks raise, so each package keeps its own error type
 (``architecture`` binds :class:`~architecture.config.ArchitectureConfigError` and
-:class:`~architecture.classifier.ClassifierConfigError`; :mod:`twin.validation` binds ``twin.errors.ConfigError``).
+:class:`~architecture.classifier.ClassifierConfigError`; :mod:`twin.errors` binds ``twin.errors.ConfigError``).
 Every failure raises one message that names the field, the value and what is allowed::
 
     <field>=<value!r>: expected <what is allowed>[, got <type name>]

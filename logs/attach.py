@@ -11,14 +11,14 @@ from logs.recorder import BagRecorder, RecorderConfig
 
 @runtime_checkable
 class FrameSource(Protocol):
-    """A world that reports physics frames (``twin.embodied.EmbodiedWorld``, docs/contracts.md)."""
+    """A world that reports physics frames (``twin.sim.embodied.EmbodiedWorld``, docs/contracts.md)."""
 
     def add_frame_listener(self, listener: Callable[[Any], None], rate_hz: float) -> None: ...
 
 
 def attach_to_twin(recorder: BagRecorder, world: FrameSource) -> None:
     """Records ``world``'s frames at ``recorder.config.joint_rate_hz`` on the simulated clock, with the robot's URDF."""
-    from twin.scene import robot_description  # imports pybullet; only twin runs need it
+    from twin.sim.scene import robot_description  # imports pybullet; only twin runs need it
 
     recorder.use_simulated_clock(robot_description())
     world.add_frame_listener(recorder.on_frame, recorder.config.joint_rate_hz)

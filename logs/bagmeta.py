@@ -13,7 +13,7 @@ from typing import Any, Final
 
 import numpy as np
 
-from twin.errors import EmdbError
+from logs.errors import LogsError
 
 #: Value of ``emdb.format``: the layout version of the bag.
 BAG_FORMAT: Final[str] = "emdb-bag-1"
@@ -23,7 +23,7 @@ CLOCK_SIMULATED: Final[str] = "simulated"
 CLOCK_SYNTHETIC: Final[str] = "synthetic"
 
 
-class BagError(EmdbError):
+class BagError(LogsError):
     """A bag is missing, unreadable, truncated, foreign, or cannot be written; the message names the file."""
 
 

@@ -49,7 +49,7 @@ WORLD_FRAME = "world"
 
 
 class FrameLike(Protocol):
-    """What the recorder reads of a physics frame (``twin.scene.SceneFrame``, see docs/contracts.md)."""
+    """What the recorder reads of a physics frame (``twin.sim.scene.SceneFrame``, see docs/contracts.md)."""
 
     @property
     def time_s(self) -> float: ...

@@ -28,10 +28,9 @@ from rosbags.rosbag2.errors import WriterError
 
 from logs import messages, topics
 from logs.bagmeta import CLOCK_SIMULATED, CLOCK_SYNTHETIC, BagError, RunMetadata
+from logs.errors import LogsConfigError, check_flag, check_int, check_number
 from logs.messages import FrameLike
 from logs.types import bag_typestore
-from twin.errors import ConfigError
-from twin.validation import check_flag, check_int, check_number
 
 if TYPE_CHECKING:
     from rosbags.interfaces import Connection
@@ -72,7 +71,7 @@ class RecorderConfig:
 
     def __post_init__(self) -> None:
         if self.storage not in STORAGES:
-            raise ConfigError(f"bag.storage={self.storage!r}: allowed {', '.join(STORAGES)}")
+            raise LogsConfigError(f"bag.storage={self.storage!r}: allowed {', '.join(STORAGES)}")
         check_flag("bag.compress", self.compress)
         check_int("bag.segment_trials", self.segment_trials, 0)
         check_number("bag.segment_seconds", self.segment_seconds, 0, finite=False)

@@ -1,6 +1,6 @@
 """Kinematic replay of a twin bag in PyBullet: ``/joint_states`` drive the robot, ``/tf`` places fruits and fixtures.
 
-The scene is built by ``twin.scene`` (never re-described here). Robot links in ``/tf`` are not applied: the joint
+The scene is built by ``twin.sim.scene`` (never re-described here). Robot links in ``/tf`` are not applied: the joint
 positions pose the robot. Fixtures (scale, baskets, button) and fruits are teleported to their recorded poses
 (PyBullet base poses, as the twin reports them). Fruit shapes and sizes are not in the bag, so fruits are shown as
 spheres of the layout's mean fruit size. Playback follows the recorded stamps divided by ``speed``; when frames
@@ -21,12 +21,11 @@ from PIL import Image
 
 from logs import topics
 from logs.bagmeta import BagError
+from logs.errors import LogsConfigError, check_int, check_number
 from logs.reader import iter_messages, open_bag
-from twin import scene as twin_scene
-from twin.bullet import pb
-from twin.errors import ConfigError
-from twin.twin_config import TwinConfig
-from twin.validation import check_int, check_number
+from twin.sim import scene as twin_scene
+from twin.sim.bullet import pb
+from twin.sim.config import TwinConfig
 
 #: Where hidden fruits (absent from a frame's /tf) are parked.
 _PARKED_M = (0.0, 0.0, -10.0)
@@ -87,7 +86,7 @@ class ReplayConfig:
         check_number("replay.speed", self.speed, 0, low_open=True, finite=False)
         check_number("replay.fps", self.fps, 0, 240, low_open=True)
         if self.video is not None and self.video.suffix.lower() != ".gif":
-            raise ConfigError(f"replay.video={str(self.video)!r}: only animated GIF (.gif) is written")
+            raise LogsConfigError(f"replay.video={str(self.video)!r}: only animated GIF (.gif) is written")
 
     @property
     def renders(self) -> bool:
@@ -130,7 +129,7 @@ def _frames(bag: Path) -> Iterator[_Frame]:
 
 
 class _KinematicScene:
-    """A twin scene built by ``twin.scene`` that recorded frames are applied to."""
+    """A twin scene built by ``twin.sim.scene`` that recorded frames are applied to."""
 
     def __init__(self, gui: bool) -> None:
         config = TwinConfig(gui=gui)

@@ -1,6 +1,6 @@
 """Re-execute a bag's recorded policy sequence on a fresh world and report where the outcomes differ.
 
-The world is built by ``twin.worlds.make_world`` from the recorded world config with a generator made from the
+The world is built by ``twin.env.factory.make_world`` from the recorded world config with a generator made from the
 recorded seed, and driven as the agent drives it (``architecture/agent.py``): ``set_iteration(0)`` and a reset,
 then per iteration ``set_iteration(k)`` and ``execute(policy)`` for task policies (intrinsic policies do not touch
 the world), and a reset after each recorded trial end.
@@ -20,8 +20,8 @@ import numpy as np
 
 from logs import topics
 from logs.bagmeta import BagError
+from logs.errors import check_int, check_number
 from logs.reader import iter_messages, open_bag
-from twin.validation import check_int, check_number
 
 
 @dataclass(frozen=True)
@@ -30,7 +30,7 @@ class RerunConfig:
 
     Attributes:
         bag: the bag folder.
-        world: world to re-execute on (a ``twin.worlds`` name).
+        world: world to re-execute on (a ``twin.env.factory`` name).
         percept_tolerance: a percept differs when some channel differs by more than this.
         max_iterations: re-execute at most this many iterations (None: all).
     """
@@ -133,7 +133,7 @@ def _recorded_steps(bag: Path) -> tuple[list[_Step], set[int]]:
 
 
 def _world_config(config: dict[str, Any]) -> Any:
-    from twin.config import WorldConfig
+    from twin.world.config import WorldConfig
 
     data = config.get("world_config") or {}
     return WorldConfig.from_dict(data) if data else WorldConfig()
@@ -152,7 +152,7 @@ def rerun_on_world(config: RerunConfig) -> RerunReport:
         BagError: the bag cannot be read or records no policies.
         ConfigError: the world name is unknown.
     """
-    from twin.worlds import make_world
+    from twin.env.factory import make_world
 
     info = open_bag(config.bag)
     meta = info.metadata

@@ -10,6 +10,7 @@ import numpy as np
 
 from skills.config import MotionConfig
 from skills.driver import RobotDriver
+from skills.errors import SkillsError
 from skills.ik import IkSettings, IkSolver, solve_dls
 from skills.kinematics import RobotKinematics, Side, Vector
 
@@ -67,7 +68,7 @@ class Skill(Protocol):
         ...
 
 
-class SkillFailure(Exception):
+class SkillFailure(SkillsError):
     """Raised inside a skill's steps to abort it; :func:`run_steps` turns it into a failed result."""
 
 

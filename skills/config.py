@@ -6,10 +6,12 @@ import dataclasses
 import math
 from dataclasses import dataclass
 
+from skills.errors import SkillsConfigError
+
 
 def _check_positive(name: str, value: object) -> None:
     if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
-        raise ValueError(f"{name}={value!r}: expected a finite number > 0")
+        raise SkillsConfigError(f"{name}={value!r}: expected a finite number > 0")
 
 
 @dataclass(frozen=True)

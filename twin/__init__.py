@@ -1,6 +1,5 @@
-"""The fruit-shop worlds: task rules, the discrete-event world, the PyBullet twin, the Gymnasium env, the CLI."""
+"""The fruit-shop worlds and the experiment: ``world`` (task rules, discrete world), ``sim`` (PyBullet twin),
+``env`` (world factory, Gymnasium env), ``experiment`` (runs, analysis, figures, reproduce) and ``cli`` (``emdb``).
 
-from architecture import runtime as _runtime  # noqa: F401  (thread variables before numpy/torch)
-from twin.gym_env import register_env as _register_env
-
-_register_env()
+Importing it has no side effects; see ``docs/design.md``.
+"""

@@ -1,0 +1,19 @@
+"""The architecture's exception root: every error the mind raises on purpose is an :class:`ArchitectureError`."""
+
+from __future__ import annotations
+
+
+class ArchitectureError(Exception):
+    """Base class of every error the architecture package raises on purpose."""
+
+
+class ArchitectureConfigError(ArchitectureError, ValueError):
+    """A configuration value of the architecture is invalid (the message names the field, value and range)."""
+
+
+class ClassifierConfigError(ArchitectureConfigError):
+    """A classifier or perceptual-class configuration value is invalid (names the field, value and range)."""
+
+
+class RunFolderMissingError(ArchitectureError, FileNotFoundError):
+    """A run folder (or the checkpoint inside it) that should exist does not."""

@@ -1,0 +1,88 @@
+"""Short end-to-end runs: every condition, determinism, resume equality, memory transfer, the CLI function."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from architecture.config import CONDITION_NAMES, builtin_condition, load_condition
+from architecture.run import RunConfig, resume, run, run_rng
+from twin.env.factory import make_world
+from twin.world.config import StageConfig, WorldConfig
+
+#: Curriculum squeezed into a few hundred iterations so short runs reach the classify stage.
+SHORT = WorldConfig(stages=StageConfig(explore_scale_off_until=60, place_until=160, explore_scale_on_until=200))
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def _run(tmp: Path, condition: str, seed: int = 0, trials: int = 20, **kwargs: object):  # type: ignore[no-untyped-def]
+    rng = run_rng(seed)
+    config = RunConfig(condition=builtin_condition(condition), seed=seed, trials=trials, out_dir=str(tmp),
+                       world_config=SHORT.to_dict(), **kwargs)  # type: ignore[arg-type]
+    return run(config, make_world("discrete", SHORT, rng), rng=rng)
+
+
+@pytest.mark.parametrize("condition", CONDITION_NAMES)
+def test_short_run_of_each_condition(tmp_path: Path, condition: str) -> None:
+    result = _run(tmp_path, condition, trials=15)
+    assert result.done and result.trials == 15 and result.iterations <= 300
+    rows = (tmp_path / "trials.csv").read_text().splitlines()
+    assert rows[0] == "iteration,trial,iterations,finished" and len(rows) == 16
+    per_trial = [int(r.split(",")[2]) for r in rows[1:]]
+    assert sum(per_trial) == result.iterations and all(n == 20 for n in per_trial[:10])  # no success before it. 200
+    assert len((tmp_path / "iterations.csv").read_text().splitlines()) == result.iterations + 1
+    snapshot = json.loads((tmp_path / "memory.json").read_text())
+    goals = [n for n in snapshot["nodes"] if n["type"] == "goal"]
+    classes = {n["class"] for n in goals}
+    if condition == "baseline":
+        assert {n["name"] for n in goals} >= {"novelty_goal", "goal_0"}  # progress rewarded after it. 200
+    else:
+        assert "effect_goal" in classes
+    assert (tmp_path / "DONE").is_file() and (tmp_path / "memory" / "graph.json").is_file()
+    for name in ("config.json", "events.jsonl"):
+        assert (tmp_path / name).is_file()
+
+
+def test_same_seed_same_trials(tmp_path: Path) -> None:
+    _run(tmp_path / "a", "full", seed=3)
+    _run(tmp_path / "b", "full", seed=3)
+    _run(tmp_path / "c", "full", seed=4)
+    a, b, c = ((tmp_path / d / "iterations.csv").read_text() for d in "abc")
+    assert a == b and a != c
+    assert (tmp_path / "a" / "trials.csv").read_text() == (tmp_path / "b" / "trials.csv").read_text()
+
+
+@pytest.mark.parametrize("stop", [37, 211])
+def test_resume_gives_the_same_trials(tmp_path: Path, stop: int) -> None:
+    _run(tmp_path / "whole", "full", seed=1, trials=16)
+    first = _run(tmp_path / "split", "full", seed=1, trials=16, stop_after_iterations=stop)
+    assert first.interrupted and not first.done and first.iterations == stop
+    rng = run_rng(1)
+    second = resume(tmp_path / "split", make_world("discrete", SHORT, rng), rng=rng)
+    assert second.done
+    for name in ("trials.csv", "iterations.csv", "events.jsonl"):
+        assert (tmp_path / "split" / name).read_text() == (tmp_path / "whole" / name).read_text(), name
+
+
+def test_memory_transfers_to_a_new_run(tmp_path: Path) -> None:
+    _run(tmp_path / "old", "full", seed=2, trials=15)
+    old = json.loads((tmp_path / "old" / "memory.json").read_text())
+    result = _run(tmp_path / "new", "full", seed=5, trials=2, memory_from=str(tmp_path / "old" / "memory"))
+    assert result.done and result.iterations <= 40
+    new = json.loads((tmp_path / "new" / "memory.json").read_text())
+    assert {n["name"] for n in old["nodes"]} <= {n["name"] for n in new["nodes"]}
+
+
+def test_condition_files_match_the_builtin_conditions() -> None:
+    for name in CONDITION_NAMES:
+        assert load_condition(ROOT / "configs" / f"{name}.toml") == builtin_condition(name)
+
+
+def test_run_command(tmp_path: Path) -> None:
+    from twin.cli.run import RunCommandConfig, run_command
+
+    out = tmp_path / "cli"
+    result = run_command(RunCommandConfig(condition="baseline", seed=0, trials=2, out=str(out), progress=False))
+    assert result.done and json.loads((out / "config.json").read_text())["condition"] == "baseline"

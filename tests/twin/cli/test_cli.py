@@ -1,0 +1,26 @@
+"""The ``emdb`` entry point: subcommands listed, bad input reported in one line with exit code 1."""
+
+from __future__ import annotations
+
+import pytest
+
+from twin.cli.main import build_parser, main
+
+
+def test_help_lists_every_subcommand(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit):
+        build_parser().parse_args(["--help"])
+    out = capsys.readouterr().out
+    for command in ("reproduce", "run", "demo", "bench", "snapshot", "inspect", "plot", "replay"):
+        assert command in out
+
+
+def test_bad_input_names_field_and_value(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["demo", "--trials", "0"]) == 1
+    err = capsys.readouterr().err
+    assert "demo.trials=0" in err and ">= 1" in err and "Traceback" not in err
+
+
+def test_demo_runs_and_summarises(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["demo", "--trials", "50", "--no-progress"]) == 0
+    assert "50 classified" in capsys.readouterr().out

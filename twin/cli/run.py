@@ -1,0 +1,133 @@
+"""``emdb run``: one run of the architecture on a world (or ``--resume`` of a stopped one), optionally with a bag."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from architecture.config import CONDITION_NAMES
+from architecture.events import RunObserver
+from architecture.run import RunResult
+from twin.cli.progress import Progress
+from twin.env.factory import WORLD_NAMES
+from twin.experiment.run_folder import read_trials
+from twin.experiment.runs import RunSpec, execute_run
+from twin.world.base import World
+
+LAST_TRIALS = 100  # trials summarised when a run ends (the paper's final window is the last 100 of 750)
+
+
+@dataclass(frozen=True)
+class RunCommandConfig:
+    """Arguments of ``emdb run``: the run's fields (see :class:`twin.experiment.runs.RunSpec`) and the CLI's own.
+
+    Attributes:
+        condition, seed, trials, out, resume, world, max_iterations, memory, extend: as :class:`RunSpec`.
+        progress: show progress (a bar on a terminal, sparse lines otherwise).
+        bag: record the run as a ROS 2 bag in this folder ("" = no bag; see ``logs.recorder``).
+        bag_storage: bag storage, ``mcap`` (zstd chunks) or ``sqlite3``.
+        bag_segment_trials: start a new bag segment every this many trials (0 = never by trials).
+    """
+
+    condition: str = "full"
+    seed: int = 0
+    trials: int = 750
+    out: str = ""
+    resume: str = ""
+    world: str = "discrete"
+    max_iterations: int | None = None
+    memory: str = ""
+    extend: bool = False
+    progress: bool = True
+    bag: str = ""
+    bag_storage: str = "mcap"
+    bag_segment_trials: int = 10
+
+    @property
+    def spec(self) -> RunSpec:
+        """The run itself (validated when built)."""
+        return RunSpec(condition=self.condition, seed=self.seed, trials=self.trials, out=self.out,
+                       resume=self.resume, world=self.world, max_iterations=self.max_iterations, memory=self.memory,
+                       extend=self.extend)
+
+    def __post_init__(self) -> None:
+        _ = self.spec
+
+
+def _observers_for(config: RunCommandConfig) -> Any:
+    """The run's observers: a bag recorder when ``config.bag`` is set (it also records a twin's frames)."""
+    if not config.bag:
+        return None
+
+    def make(world: World) -> Sequence[RunObserver]:
+        from logs.attach import recorder_for
+        from logs.recorder import RecorderConfig
+
+        return [recorder_for(config.bag, world, RecorderConfig(storage=config.bag_storage,
+                                                               segment_trials=config.bag_segment_trials))]
+
+    return make
+
+
+def run_command(config: RunCommandConfig) -> RunResult:
+    """Runs (or resumes) one run as ``config`` says, with progress and observers, and returns how it ended."""
+    spec = config.spec
+    label = f"resume {Path(spec.resume).name}" if spec.resume else f"{Path(spec.condition).stem} seed {spec.seed}"
+    with Progress(label, enabled=config.progress) as progress:
+        return execute_run(spec, _observers_for(config), progress.update)
+
+
+def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
+    """Converts the parsed arguments into a :class:`RunCommandConfig`."""
+    trials = args.trials if args.trials is not None else RunSpec().trials
+    return RunCommandConfig(condition=args.condition, seed=args.seed, trials=trials, out=args.out or "",
+                            resume=args.resume or "", world=args.world, max_iterations=args.max_iterations,
+                            memory=args.memory or "", extend=bool(args.resume) and args.trials is not None,
+                            progress=args.progress, bag=args.bag or "", bag_storage=args.bag_storage,
+                            bag_segment_trials=args.bag_segment_trials)
+
+
+def _main(args: argparse.Namespace) -> int:
+    result = run_command(config_from_args(args))
+    state = "done" if result.done else ("interrupted (resume with --resume)" if result.interrupted else "stopped")
+    print(f"{result.run_dir}: {result.trials} trials, {result.iterations} iterations, {state}")
+    trials_file = Path(result.run_dir) / "trials.csv"
+    if trials_file.exists():
+        iterations = read_trials(trials_file)[0]
+        if iterations.size:
+            last = iterations[-LAST_TRIALS:]
+            print(f"mean iterations per trial over the last {last.size} trials: {last.mean():.2f}")
+    return 0
+
+
+def register(subparsers: Any) -> None:
+    """Adds the ``run`` subcommand."""
+    defaults = RunCommandConfig()
+    parser = subparsers.add_parser(
+        "run", help="run the architecture on a world (one condition, one seed)",
+        description="Runs one condition until --trials trials, writing a run folder (config.json, trials.csv, "
+                    "iterations.csv, memory.json, events.jsonl, memory/). Ctrl-C checkpoints; --resume continues "
+                    "(with --trials N above the run's target it extends the run).")
+    parser.add_argument("--condition", default=defaults.condition,
+                        help=f"{', '.join(CONDITION_NAMES)} or a condition TOML file (default: %(default)s)")
+    parser.add_argument("--seed", type=int, default=defaults.seed, help="run seed (default: %(default)s)")
+    parser.add_argument("--trials", type=int, default=None,
+                        help=f"trial target (default: {defaults.trials}; with --resume: the run's own)")
+    parser.add_argument("--out", default="", help="run folder (default: runs/<condition>_seed<N>)")
+    parser.add_argument("--resume", default="", metavar="RUN_DIR", help="continue the run in RUN_DIR")
+    parser.add_argument("--world", choices=WORLD_NAMES, default=defaults.world,
+                        help="world (default: %(default)s)")
+    parser.add_argument("--max-iterations", type=int, default=None, help="iteration cap (default: none)")
+    parser.add_argument("--memory", default="", metavar="DIR",
+                        help="start from the memory/ folder DIR (graph and classes) on this world")
+    parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress display")
+    parser.add_argument("--bag", default="", metavar="PATH",
+                        help="record the run as a ROS 2 bag folder PATH (must not exist; default: no bag)")
+    parser.add_argument("--bag-storage", choices=("mcap", "sqlite3"), default=defaults.bag_storage,
+                        help="bag storage (default: %(default)s, zstd chunk compression)")
+    parser.add_argument("--bag-segment-trials", type=int, default=defaults.bag_segment_trials,
+                        help="new bag segment every N trials, 0 = never (default: %(default)s)")
+    parser.set_defaults(func=_main)

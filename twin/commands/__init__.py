@@ -1,1 +1,0 @@
-"""CLI subcommands: each module exposes ``register(subparsers)`` and a typed function of a config dataclass."""

@@ -1,0 +1,52 @@
+"""Collision check of a robot configuration in the twin: moving arms vs fixtures, the robot body and each other.
+
+Uses ``getClosestPoints`` with a small penetration tolerance (``sim-stack.md`` section 1: position-only IK puts
+the hand or elbow through the table in most cells, so every IK solution is checked before it is executed).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Final
+
+from skills.kinematics import SIDES, Side
+from twin.sim.bullet import pb
+from twin.sim.scene import Scene
+
+#: Arm links (by joint number) checked against fixtures and the other arm; from ``arm_X_5`` on also vs the body.
+CHECKED_ARM_LINKS: Final[tuple[int, ...]] = (3, 4, 5, 6, 7)
+BODY_CHECK_FROM: Final[int] = 5
+OBSTACLES: Final[tuple[str, ...]] = ("table", "scale", "basket_accept", "basket_reject", "button")
+
+
+def first_collision(scene: Scene, moving: Sequence[Side], allowed: Sequence[str], tolerance_m: float) -> str:
+    """Describes the first contact deeper than ``tolerance_m`` of the robot as it is posed now, or returns "".
+
+    Args:
+        scene: the scene, with the robot already set to the candidate configuration.
+        moving: arms whose links are checked against fixtures and the robot body.
+        allowed: fixture names that may be touched.
+        tolerance_m: allowed penetration.
+    """
+    robot, client, joints = scene.robot, scene.client, scene.joint_index
+    threshold = -tolerance_m
+    links = {side: [joints[f"arm_{side}_{i}_joint"] for i in CHECKED_ARM_LINKS] for side in SIDES}
+    body_links = (-1, joints["torso_lift_joint"])
+    for side in moving:
+        for link in links[side]:
+            for obstacle in OBSTACLES:
+                if obstacle not in allowed and pb.getClosestPoints(robot, scene.fixtures[obstacle], threshold,
+                                                                   linkIndexA=link, physicsClientId=client):
+                    return f"arm_{side} link {link} hits the {obstacle}"
+            if link < joints[f"arm_{side}_{BODY_CHECK_FROM}_joint"]:
+                continue
+            for body_link in body_links:
+                if pb.getClosestPoints(robot, robot, threshold, linkIndexA=link, linkIndexB=body_link,
+                                       physicsClientId=client):
+                    return f"arm_{side} link {link} hits the robot body"
+    for left in links["left"]:
+        for right in links["right"]:
+            if pb.getClosestPoints(robot, robot, threshold, linkIndexA=left, linkIndexB=right,
+                                   physicsClientId=client):
+                return "the arms hit each other"
+    return ""

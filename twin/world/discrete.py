@@ -1,0 +1,260 @@
+"""The discrete-event fruit shop: objects in polar coordinates, the eight policies as instant state changes.
+
+Behaviour follows the paper-era reference simulator (``reference-world.md`` sections 1-5); the bookkeeping and
+reward rules live in :class:`twin.world.task.FruitShopTask`, shared with the embodied twin.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from twin.world.base import Observation, PolicyOutcome, TaskWorld
+from twin.world.config import WorldConfig
+from twin.world.percept import FruitView, SceneView, encode_percept
+from twin.world.task import FruitShopTask, Situation, Stage
+
+
+@dataclass
+class Fruit:
+    """A fruit on the table (or in a basket, or held: held fruits keep their stored coordinates).
+
+    Attributes:
+        distance_m: planar distance from the robot.
+        angle_rad: bearing, positive = robot's right (SIM convention).
+        size_m: maximum dimension.
+    """
+
+    distance_m: float
+    angle_rad: float
+    size_m: float
+
+
+def polar_from_xy(x_m: float, y_m: float) -> tuple[float, float]:
+    """Returns (distance, angle) of a table point with x lateral and y forward (angle = atan(x / y))."""
+    return math.hypot(x_m, y_m), math.atan(x_m / y_m)
+
+
+class DiscreteEventWorld(TaskWorld):
+    """The fast fruit-shop world used for the paper's experiments.
+
+    Args:
+        config: world constants.
+        rng: the run's generator (handed down; never a global RNG). A fresh seeded one is made if omitted.
+    """
+
+    def __init__(self, config: WorldConfig | None = None, rng: np.random.Generator | None = None) -> None:
+        self.config = config or WorldConfig()
+        self.rng = rng if rng is not None else np.random.default_rng(0)
+        self.task = FruitShopTask(self.config)
+        self.fruits: list[Fruit] = []
+        self.held: int | None = None
+        self.left_hand = False
+        self.right_hand = False
+        self.button_light = False
+        self.scale_distance_m = 0.0
+        self.scale_angle_rad = 0.0
+        self._policies: dict[str, Callable[[], PolicyOutcome]] = {
+            "pick_fruit": self._pick,
+            "test_fruit": self._test,
+            "accept_fruit": self._accept,
+            "discard_fruit": self._discard,
+            "change_hands": self._change_hands,
+            "place_fruit": self._place,
+            "ask_nicely": self._ask_nicely,
+            "press_button": self._press_button,
+        }
+
+    # ----------------------------------------------------------------- World contract
+    def reset(self, seed: int | None = None) -> Observation:
+        """Randomises a new trial in the reference's draw order (scale, fruits, extra fruit, holding, button)."""
+        self._reseed(seed)
+        layout, reset = self.config.layout, self.config.reset
+        rng = self.rng
+        self._release()
+        self.task.reset()
+        sx = rng.uniform(*layout.weighing_x_m)
+        sy = rng.uniform(*layout.weighing_y_m)
+        self.scale_distance_m, self.scale_angle_rad = polar_from_xy(sx, sy)
+        self.fruits = [self._collection_fruit() for _ in range(int(rng.integers(0, reset.max_initial_fruits + 1)))]
+        if rng.uniform() < reset.extra_fruit_probability:
+            size = rng.uniform(*layout.fruit_size_m)
+            spots = self._extra_fruit_spots()
+            distance, angle = spots[int(rng.integers(0, len(spots)))]
+            self.fruits.append(Fruit(distance, angle, size))
+        if rng.uniform() < reset.start_holding_probability and self.fruits:
+            closest = self.closest_fruit_index()
+            assert closest is not None
+            self._grasp(closest)
+        self.button_light = bool(rng.uniform() < reset.button_on_probability)
+        return self._observe("reset", PolicyOutcome(True))
+
+    def close(self) -> None:
+        """Nothing to release."""
+
+    # ----------------------------------------------------------------- perception
+    def closest_fruit_index(self) -> int | None:
+        """Index of the closest fruit over all fruits (baskets and held included); ties go to the lowest index."""
+        if not self.fruits:
+            return None
+        return int(np.argmin([f.distance_m for f in self.fruits]))
+
+    def situation(self) -> Situation:
+        """What the preconditions look at now."""
+        held: Literal["left", "right"] | None = None
+        if self.held is not None:
+            held = "left" if self.left_hand else "right"
+        return Situation(held_side=held, held_size_m=None if self.held is None else self.fruits[self.held].size_m,
+                         closest_fruit=self.closest_fruit_index(), fruit_count=len(self.fruits),
+                         scale_on_left=self.scale_angle_rad <= 0.0)
+
+    def on_centre_spot(self, fruit: Fruit) -> bool:
+        """True when ``fruit`` sits exactly on one of the two table-centre spots."""
+        layout, tol = self.config.layout, self.config.position_tolerance
+        return (math.isclose(fruit.distance_m, layout.centre_distance_m, abs_tol=tol)
+                and math.isclose(abs(fruit.angle_rad), layout.centre_angle_rad, abs_tol=tol))
+
+    def scene_view(self) -> SceneView:
+        """Returns what perception sees now."""
+        index = self.closest_fruit_index()
+        fruit = None if index is None else self.fruits[index]
+        return SceneView(
+            fruit=None if fruit is None else FruitView(fruit.distance_m, fruit.angle_rad, fruit.size_m),
+            scale_distance_m=self.scale_distance_m,
+            scale_angle_rad=self.scale_angle_rad,
+            scale_active=self.task.scale_active,
+            scale_state=self.task.scale_state,
+            left_holding=self.left_hand,
+            right_holding=self.right_hand,
+            button_light=self.button_light,
+            fruit_on_centre_spot=fruit is not None and self.on_centre_spot(fruit),
+        )
+
+    def _observe(self, policy: str, outcome: PolicyOutcome) -> Observation:
+        view = self.scene_view()
+        sensors = self.task.sensors(view)
+        info = {"policy": policy, "success": outcome.success, "reason": outcome.reason,
+                "stage": int(self.stage), "state": self.get_state()}
+        return Observation(encode_percept(view, self.config.percept), sensors.as_dict(), info)
+
+    # ----------------------------------------------------------------- helpers
+    def _collection_fruit(self) -> Fruit:
+        layout, rng = self.config.layout, self.rng
+        x = rng.uniform(*layout.collection_x_m)
+        y = rng.uniform(*layout.collection_y_m)
+        size = rng.uniform(*layout.fruit_size_m)
+        distance, angle = polar_from_xy(x, y)
+        return Fruit(distance, angle, size)
+
+    def _extra_fruit_spots(self) -> list[tuple[float, float]]:
+        layout = self.config.layout
+        baskets = [(layout.basket_distance_m, layout.accept_basket_angle_rad),
+                   (layout.basket_distance_m, layout.reject_basket_angle_rad),
+                   (self.scale_distance_m, self.scale_angle_rad)]
+        if self.stage == Stage.PLACE:
+            return baskets
+        centre = [(layout.centre_distance_m, -layout.centre_angle_rad),
+                  (layout.centre_distance_m, layout.centre_angle_rad)]
+        return centre + baskets
+
+    def _grasp(self, index: int) -> None:
+        self.held = index
+        right = self.fruits[index].angle_rad > 0.0
+        self.right_hand, self.left_hand = right, not right
+
+    def _release(self) -> None:
+        self.held = None
+        self.left_hand = self.right_hand = False
+
+    def _move_held(self, distance_m: float, angle_rad: float) -> None:
+        assert self.held is not None
+        fruit = self.fruits[self.held]
+        fruit.distance_m, fruit.angle_rad = distance_m, angle_rad
+        self._release()
+
+    # ----------------------------------------------------------------- the eight policies' effects
+    # Each runs only after FruitShopTask.precondition_failure found nothing in the way.
+    def _pick(self) -> PolicyOutcome:
+        index = self.closest_fruit_index()
+        assert index is not None
+        self._grasp(index)
+        self.task.on_pick(index)
+        return PolicyOutcome(True)
+
+    def _test(self) -> PolicyOutcome:
+        index = self.held
+        assert index is not None
+        self._move_held(self.scale_distance_m, self.scale_angle_rad)
+        self.task.on_test(index, self.rng)
+        return PolicyOutcome(True)
+
+    def _sort(self, accept: bool) -> PolicyOutcome:
+        layout = self.config.layout
+        angle = layout.accept_basket_angle_rad if accept else layout.reject_basket_angle_rad
+        if self.task.scale_active:
+            tested = self.task.tested_fruit
+            assert tested is not None
+            fruit = self.fruits[tested]
+            fruit.distance_m, fruit.angle_rad = layout.basket_distance_m, angle
+            self.task.on_sort_from_scale(accept)
+        else:
+            self._move_held(layout.basket_distance_m, angle)
+        return PolicyOutcome(True)
+
+    def _accept(self) -> PolicyOutcome:
+        return self._sort(accept=True)
+
+    def _discard(self) -> PolicyOutcome:
+        return self._sort(accept=False)
+
+    def _change_hands(self) -> PolicyOutcome:
+        assert self.held is not None
+        self.left_hand, self.right_hand = self.right_hand, self.left_hand
+        fruit = self.fruits[self.held]
+        fruit.angle_rad = -fruit.angle_rad
+        return PolicyOutcome(True)
+
+    def _place(self) -> PolicyOutcome:
+        layout = self.config.layout
+        angle = layout.centre_angle_rad if self.left_hand else -layout.centre_angle_rad
+        self._move_held(layout.centre_distance_m, angle)
+        return PolicyOutcome(True)
+
+    def _ask_nicely(self) -> PolicyOutcome:
+        count = int(self.rng.integers(1, self.config.reset.ask_nicely_max_fruits + 1))
+        self.fruits = [self._collection_fruit() for _ in range(count)]
+        self.rng.uniform()  # the reference always draws the extra-fruit chance, and adds none
+        return PolicyOutcome(True)
+
+    def _press_button(self) -> PolicyOutcome:
+        self.button_light = not self.button_light
+        return PolicyOutcome(True)
+
+    # ----------------------------------------------------------------- state
+    def get_state(self) -> dict[str, Any]:
+        """Returns the full world state (fruits, hands, scale, button, task bookkeeping) as plain values."""
+        return {
+            "fruits": [asdict(f) for f in self.fruits],
+            "held": self.held,
+            "left_hand": self.left_hand,
+            "right_hand": self.right_hand,
+            "button_light": self.button_light,
+            "scale_distance_m": self.scale_distance_m,
+            "scale_angle_rad": self.scale_angle_rad,
+            "task": self.task.get_state(),
+        }
+
+    def set_state(self, state: dict[str, Any]) -> None:
+        """Restores a state produced by :meth:`get_state` (the generator is restored by its owner)."""
+        self.fruits = [Fruit(**f) for f in state["fruits"]]
+        self.held = state["held"]
+        self.left_hand = bool(state["left_hand"])
+        self.right_hand = bool(state["right_hand"])
+        self.button_light = bool(state["button_light"])
+        self.scale_distance_m = float(state["scale_distance_m"])
+        self.scale_angle_rad = float(state["scale_angle_rad"])
+        self.task.set_state(state["task"])
