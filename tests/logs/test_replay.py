@@ -11,11 +11,11 @@ from PIL import Image
 
 from architecture.events import TrialRecord
 from logs.bagmeta import BagError
+from logs.errors import LogsConfigError
 from logs.recorder import BagRecorder
 from logs.replay import ReplayConfig, _frames, _KinematicScene, replay_bag
 from tests.helpers import Frame, run_start
 from twin.cli.main import main
-from logs.errors import LogsConfigError
 from twin.sim.bullet import pb
 
 FRAMES = 40

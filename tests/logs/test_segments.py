@@ -11,10 +11,10 @@ import pytest
 
 from logs import topics
 from logs.bagmeta import BagError
+from logs.errors import LogsConfigError, LogsError
 from logs.reader import iter_messages, open_bag, verify_bag
 from logs.recorder import BagRecorder, RecorderConfig
 from tests.helpers import feed, run_events, run_start
-from logs.errors import LogsConfigError, LogsError
 
 SCRIPT = Path(__file__).with_name("record_script.py")
 
