@@ -16,10 +16,11 @@ $(STAMP): pyproject.toml
 reproduce: $(STAMP)
 	$(BIN)/emdb reproduce --out runs/reproduction
 
-## The whole test suite: lint, types, fast tests, then the slow physics tests.
+## The whole test suite: lint, types, import layers, fast tests, then the slow physics tests.
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
+	$(BIN)/lint-imports
 	$(BIN)/python -m pytest -m "not slow"
 	$(BIN)/python -m pytest -m slow
 
@@ -32,6 +33,7 @@ test-slow: $(STAMP)
 lint: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
+	$(BIN)/lint-imports
 
 bench: $(STAMP)
 	$(BIN)/emdb bench

@@ -13,14 +13,13 @@ import numpy.typing as npt
 from architecture.classifier import ClassifierConfig
 from architecture.events import IterationRecord, MemoryEvent, RunStart, TrialRecord
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
-from twin.env.gym_env import iteration_for_stage
 from twin.sim.config import TwinConfig
 from twin.sim.embodied import EmbodiedWorld
 from twin.sim.reset import Arrangement, FruitPlacement
 from twin.sim.scene import fruit_spec
 from twin.world.config import WorldConfig
 from twin.world.discrete import DiscreteEventWorld, Fruit
-from twin.world.task import Stage
+from twin.world.task import Stage, iteration_for_stage
 
 # ---------------------------------------------------------------- Discrete-world scenes
 

@@ -8,7 +8,8 @@ import numpy as np
 import pytest
 import torch
 
-from architecture.classifier import ClassifierBank, ClassifierConfig, ClassifierConfigError, PerceptualMLP
+from architecture.classifier import ClassifierBank, ClassifierConfig, PerceptualMLP
+from architecture.errors import ClassifierConfigError
 
 
 def _mlp_from_bank(bank: ClassifierBank, slot: int) -> PerceptualMLP:
@@ -92,7 +93,7 @@ def _torch_step(model: PerceptualMLP, optimizer: torch.optim.Adam, xb: np.ndarra
     logits = model.logits(torch.from_numpy(xb.astype(np.float32)))
     loss = torch.nn.functional.binary_cross_entropy_with_logits(
         logits, torch.from_numpy(yb.astype(np.float32)), weight=torch.from_numpy(wb.astype(np.float32)))
-    loss.backward()
+    loss.backward()  # type: ignore[no-untyped-call]
     optimizer.step()
 
 
@@ -114,7 +115,8 @@ def test_one_training_step_matches_torch_autograd_and_adam() -> None:
     assert float((bank.mlp_state_dict(slot)["layers.0.weight"] - before).abs().max()) > 5e-4  # it moved ~lr
     assert _max_weight_difference(bank, slot, model) < 1e-6
     # Adam moments agree too
-    m_torch = optimizer.state[model.layers[0].weight]["exp_avg"].numpy().T
+    first_weight: torch.Tensor = model.layers[0].weight  # type: ignore[assignment]
+    m_torch = optimizer.state[first_weight]["exp_avg"].numpy().T
     m_ours = bank.state_dict()["adam_m"][slot, : 10 * 128].numpy().reshape(10, 128)
     np.testing.assert_allclose(m_ours, m_torch, atol=1e-7)
 

@@ -7,7 +7,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from architecture.classifier import ClassifierConfig, ClassifierConfigError
+from architecture.classifier import ClassifierConfig
+from architecture.errors import ClassifierConfigError
 from architecture.perceptual_class import ClassCapacityError, PerceptualClassConfig, PerceptualClassStore
 
 FAST = ClassifierConfig(epochs=20)  # fewer epochs keep the suite quick; the rules do not depend on it
@@ -19,7 +20,8 @@ def _store(seed: int = 0, bank: ClassifierConfig = FAST, **class_fields: object)
 
 def _in_box(points: np.ndarray, low: float, high: float) -> np.ndarray:
     """Membership of an axis-aligned box over the first three dimensions."""
-    return np.all((points[:, :3] >= low) & (points[:, :3] <= high), axis=1)
+    inside: np.ndarray = np.all((points[:, :3] >= low) & (points[:, :3] <= high), axis=1)
+    return inside
 
 
 def _train_box(store: PerceptualClassStore, cid: int, low: float, high: float, rng: np.random.Generator,

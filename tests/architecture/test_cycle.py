@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from architecture.config import builtin_condition
@@ -10,13 +12,14 @@ from architecture.goals import LearnedSpaceGoal
 from architecture.learning import add_policy_points, create_nodes
 from architecture.memory import LongTermMemory
 from architecture.nodes import CNode, Need, PNode, Policy, WorldModel
+from architecture.perceptual_class import PerceptualClassStore
 from architecture.selection import select_policy
 from tests.helpers import make_store
 
 CONDITION = builtin_condition("full")
 
 
-def _memory(store):  # type: ignore[no-untyped-def]
+def _memory(store: PerceptualClassStore) -> Any:
     memory = LongTermMemory()
     memory.add(WorldModel("FRUIT_SHOP"))
     memory.add(Need("n", drive="d"))

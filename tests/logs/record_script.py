@@ -15,8 +15,9 @@ from types import FrameType
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root, for ``tests.helpers``
 
+from architecture.events import TrialRecord  # noqa: E402
 from logs.recorder import BagRecorder, RecorderConfig, segment_name  # noqa: E402
-from tests.helpers import TrialRecord, feed, run_events, run_start  # noqa: E402
+from tests.helpers import feed, run_events, run_start  # noqa: E402
 
 
 def main() -> int:

@@ -88,7 +88,7 @@ def test_frames_and_gif_are_rendered_headless(twin_bag: tuple[Path, tuple[str, .
     assert first.shape == (360, 480, 3)
     assert np.abs(first.astype(int) - middle.astype(int)).sum() > 0  # the arms moved
     with Image.open(tmp_path / "r.gif") as gif:
-        assert gif.n_frames == 10
+        assert getattr(gif, "n_frames", 1) == 10
 
 
 def test_paced_replay_follows_the_recorded_timing(twin_bag: tuple[Path, tuple[str, ...]]) -> None:

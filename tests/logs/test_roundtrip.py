@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -14,31 +16,32 @@ from logs import topics
 from logs.bagmeta import CLOCK_SIMULATED, CLOCK_SYNTHETIC
 from logs.reader import iter_messages, open_bag, verify_bag
 from logs.recorder import BagRecorder, RecorderConfig
-from tests.helpers import Frame, feed, run_events, run_start
+from tests.helpers import Event, Frame, feed, run_events, run_start
 
 ROBOT_URDF = "<robot name='stand_in'><link name='base_link'/></robot>"
 
 
-def _record(path: Path, storage: str, twin: bool, seed: int = 3) -> list[object]:
+def _record(path: Path, storage: str, twin: bool, seed: int = 3) -> list[Event]:
     recorder = BagRecorder(path, RecorderConfig(storage=storage, segment_trials=0, segment_seconds=0.0))
     if twin:
         recorder.use_simulated_clock(ROBOT_URDF)
     recorder.on_run_start(run_start("twin" if twin else "discrete"))
-    events = list(run_events(seed, trials=3, iterations_per_trial=4, frames_per_iteration=3 if twin else 0))
+    events: list[Event] = list(run_events(seed, trials=3, iterations_per_trial=4,
+                                          frames_per_iteration=3 if twin else 0))
     for event in events:
         feed(recorder, event)
     recorder.on_run_end()
     return events
 
 
-def _by_topic(path: Path) -> dict[str, list]:
-    grouped: dict[str, list] = {}
+def _by_topic(path: Path) -> dict[str, list[Any]]:
+    grouped: dict[str, list[Any]] = {}
     for message in iter_messages(path):
         grouped.setdefault(message.topic, []).append(message)
     return grouped
 
 
-def _check_cognitive(events: list[object], grouped: dict[str, list]) -> None:
+def _check_cognitive(events: Sequence[object], grouped: dict[str, list[Any]]) -> None:
     iterations = [e for e in events if isinstance(e, IterationRecord)]
     assert [m.msg.iteration for m in grouped[topics.POLICY_TOPIC]] == [r.iteration for r in iterations]
     for record, percept, policy in zip(iterations, grouped[topics.PERCEPT_TOPIC], grouped[topics.POLICY_TOPIC],

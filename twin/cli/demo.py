@@ -10,11 +10,10 @@ import numpy as np
 from tqdm import tqdm
 
 from twin.env.factory import make_world
-from twin.env.gym_env import iteration_for_stage
 from twin.errors import check_int
 from twin.world.config import WorldConfig
 from twin.world.scripted import ScriptedClassifier, run_scripted_trial
-from twin.world.task import Stage
+from twin.world.task import Stage, iteration_for_stage
 
 
 @dataclass(frozen=True)

@@ -14,21 +14,9 @@ from twin.world.base import Observation, World
 from twin.world.config import WorldConfig
 from twin.world.percept import PERCEPT_SIZE
 from twin.world.policies import POLICY_NAMES
-from twin.world.task import Stage
+from twin.world.task import Stage, iteration_for_stage
 
 ENV_ID = "emdb/FruitShop-v0"
-
-
-def iteration_for_stage(stage: Stage, config: WorldConfig) -> int:
-    """Returns the first global iteration of ``stage`` under ``config``'s curriculum thresholds."""
-    stages = config.stages
-    first = {
-        Stage.EXPLORE_SCALE_OFF: 0,
-        Stage.PLACE: stages.explore_scale_off_until + 1,
-        Stage.EXPLORE_SCALE_ON: stages.place_until + 1,
-        Stage.CLASSIFY: stages.explore_scale_on_until + 1,
-    }
-    return first[stage]
 
 
 class FruitShopEnv(gym.Env[np.ndarray, np.int64]):

@@ -8,14 +8,13 @@ from typing import Final
 
 import numpy as np
 
-from twin.env.gym_env import iteration_for_stage
 from twin.errors import ConfigError, check_int
 from twin.sim.bullet import pb
 from twin.sim.config import TwinConfig
 from twin.sim.embodied import EmbodiedWorld
 from twin.world.config import WorldConfig
 from twin.world.policies import check_policy
-from twin.world.task import Stage
+from twin.world.task import Stage, iteration_for_stage
 
 #: Camera views: name -> (target xyz, distance m, yaw deg, pitch deg).
 VIEWS: Final[dict[str, tuple[tuple[float, float, float], float, float, float]]] = {

@@ -39,6 +39,18 @@ class Stage(IntEnum):
     CLASSIFY = 4
 
 
+def iteration_for_stage(stage: Stage, config: WorldConfig) -> int:
+    """Returns the first global iteration of ``stage`` under ``config``'s curriculum thresholds."""
+    stages = config.stages
+    first = {
+        Stage.EXPLORE_SCALE_OFF: 0,
+        Stage.PLACE: stages.explore_scale_off_until + 1,
+        Stage.EXPLORE_SCALE_ON: stages.place_until + 1,
+        Stage.CLASSIFY: stages.explore_scale_on_until + 1,
+    }
+    return first[stage]
+
+
 def stage_for_iteration(iteration: int, stages: StageConfig) -> Stage:
     """Returns the stage of global iteration ``iteration``; stage k covers (previous threshold, threshold]."""
     if iteration <= stages.explore_scale_off_until:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ LEVELS = {"baseline": 4.0, "top-down": 11.0, "full": 5.0}
 
 
 def make_runs(tmp_path: Path, levels: dict[str, float], seeds: int = 3, bottom_up: bool = True,
-              trials: int = 750) -> tuple[list, dict[Path, FakeClassSource]]:
+              trials: int = 750) -> tuple[list[Any], dict[Path, FakeClassSource]]:
     runs, sources = [], {}
     for condition, level in levels.items():
         for seed in range(seeds):

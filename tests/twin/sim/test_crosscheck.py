@@ -42,7 +42,7 @@ def _semantics(observation: Observation) -> dict[str, object]:
 def _prepare(twin: EmbodiedWorld, situation: Situation, seed: int,
              stage: Stage = Stage.CLASSIFY) -> DiscreteEventWorld:
     reference = discrete_world(stage)
-    from twin.env.gym_env import iteration_for_stage
+    from twin.world.task import iteration_for_stage
 
     twin.set_iteration(iteration_for_stage(stage, twin.config))
     arrange_discrete(reference, situation)

@@ -32,7 +32,7 @@ class DriverHarness:
     """
 
     driver: RobotDriver
-    reset: Callable[[int], None]
+    reset: Callable[[int], object]
     object_under_tip: Callable[[Side], str]
     close: Callable[[], None]
 

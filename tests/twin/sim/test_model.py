@@ -81,7 +81,7 @@ def test_pinocchio_fingertip_matches_pybullet_links(urdf_path: Path) -> None:
                 tips_in_link[side].append(rotation.T @ (chain.tip_pose(q).translation - np.array(link[4])))
     finally:
         pb.disconnect(scene.client)
-    for side, tips in tips_in_link.items():
+    for tips in tips_in_link.values():
         # A wrong name mapping would move Pinocchio's tip relative to PyBullet's hand link between configurations.
         spread = np.ptp(np.array(tips), axis=0)
         assert np.all(spread < 1e-5), (side, spread)

@@ -11,10 +11,9 @@ import pytest
 from logs.reader import open_bag
 from twin.cli.run import RunCommandConfig, run_command
 from twin.env.factory import make_world
-from twin.env.gym_env import iteration_for_stage
 from twin.world.config import WorldConfig
 from twin.world.scripted import ScriptedClassifier, run_scripted_trial
-from twin.world.task import Stage
+from twin.world.task import Stage, iteration_for_stage
 
 pytestmark = pytest.mark.slow
 

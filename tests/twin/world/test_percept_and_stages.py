@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from tests.helpers import fruit, make_world
-from twin.errors import PerceptError
-from twin.world.config import ConfigError, PerceptBounds, StageConfig, WorldConfig
+from twin.errors import ConfigError, PerceptError
+from twin.world.config import PerceptBounds, StageConfig, WorldConfig
 from twin.world.percept import PERCEPT_FIELDS, FruitView, SceneView, check_percept, encode_percept
 from twin.world.task import (
     PROGRESS_CENTRE_SCALE_SIDE,

@@ -7,12 +7,12 @@ import numpy as np
 from gymnasium.utils.env_checker import check_env
 
 import twin.env.gym_env  # noqa: F401  (registers the env)
-from twin.env.gym_env import ENV_ID, iteration_for_stage
+from twin.env.gym_env import ENV_ID
 from twin.world.config import WorldConfig
 from twin.world.discrete import DiscreteEventWorld
 from twin.world.policies import POLICY_NAMES
 from twin.world.scripted import ScriptedClassifier, run_scripted_trial
-from twin.world.task import Stage
+from twin.world.task import Stage, iteration_for_stage
 
 
 def classify_world(seed: int) -> DiscreteEventWorld:
@@ -77,7 +77,7 @@ def test_scripted_policy_classifies_from_any_reset() -> None:
 def test_gym_env_passes_checker_and_is_deterministic() -> None:
     env = gym.make(ENV_ID)
     check_env(env.unwrapped)
-    assert env.action_space.n == 8
+    assert isinstance(env.action_space, gym.spaces.Discrete) and env.action_space.n == 8
     first, _ = env.reset(seed=11)
     again, _ = env.reset(seed=11)
     assert np.array_equal(first, again)
@@ -94,7 +94,7 @@ def test_gym_env_rewards_and_ends_on_classification() -> None:
         action = POLICY_NAMES.index(policy.act(obs))
         percept, reward, terminated, truncated, info = env.step(action)
         obs = Observation(percept.astype(np.float64), info["sensors"], info)
-        total += reward
+        total += float(reward)
         steps += 1
         assert not truncated
     assert total == 1.0 and steps <= 20

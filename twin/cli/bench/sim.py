@@ -16,12 +16,11 @@ from skills.geometry import side_of
 from skills.ik import DOWN, IkSettings, IkSolution, IkSolver, IkTarget, solve_dls, solve_pink
 from skills.kinematics import ChainModel, Side, Vector, chain_joint_names
 from skills.motion import ready_configuration
-from twin.env.gym_env import iteration_for_stage
 from twin.sim.config import TwinConfig
 from twin.sim.embodied import EmbodiedWorld
 from twin.world.config import WorldConfig
 from twin.world.scripted import ScriptedClassifier
-from twin.world.task import Stage
+from twin.world.task import Stage, iteration_for_stage
 
 DEFAULT_IK_SETTINGS = IkSettings()
 

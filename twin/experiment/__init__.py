@@ -1,0 +1,1 @@
+"""The experiment: run folders, runs, statistics, goal descriptions, analysis, figures, report, reproduce."""
