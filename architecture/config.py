@@ -17,10 +17,10 @@ from typing import Any, Final
 from architecture.errors import ArchitectureConfigError
 from architecture.validation import Validator
 
-#: The eight task policies in the paper's Table I order (mirrors ``twin.world.policies.POLICY_NAMES``).
+#: The eight task policies in the paper's Table I order: the one definition (``twin.world.policies`` uses it).
 TASK_POLICIES: Final[tuple[str, ...]] = ("pick_fruit", "test_fruit", "accept_fruit", "discard_fruit",
                                          "change_hands", "place_fruit", "ask_nicely", "press_button")
-#: The percept fields in order (mirrors ``twin.world.percept.PERCEPT_FIELDS``).
+#: The percept fields in the paper's order: the one definition (``twin.world.percept`` uses it).
 PERCEPT_FIELDS: Final[tuple[str, ...]] = ("fruit_distance", "fruit_angle", "fruit_size", "scale_distance",
                                           "scale_angle", "scale_active", "scale_state", "fruit_in_left_hand",
                                           "fruit_in_right_hand", "button_light")

@@ -6,7 +6,7 @@ Any object with these members works: the discrete-event world, the PyBullet twin
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any, Protocol
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 import numpy.typing as npt
@@ -31,8 +31,9 @@ class ObservationLike(Protocol):
     def info(self) -> Mapping[str, Any]: ...
 
 
+@runtime_checkable
 class WorldLike(Protocol):
-    """A fruit-shop world driven by the runner (same members as ``twin.world.World``)."""
+    """A fruit-shop world driven by the runner: the discrete-event world, the PyBullet twin, a real robot."""
 
     def reset(self, seed: int | None = None) -> ObservationLike:
         """Starts a new trial."""

@@ -8,9 +8,10 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from architecture.world_api import ObservationLike
 from twin.env.factory import make_world
 from twin.errors import ConfigError, check_int
-from twin.world.base import Observation, World
+from twin.world.base import World
 from twin.world.config import WorldConfig
 from twin.world.percept import PERCEPT_SIZE
 from twin.world.policies import POLICY_NAMES
@@ -87,7 +88,7 @@ class FruitShopEnv(gym.Env[np.ndarray, np.int64]):
             self._world = None
 
     @staticmethod
-    def _convert(observation: Observation) -> tuple[np.ndarray, dict[str, Any]]:
+    def _convert(observation: ObservationLike) -> tuple[np.ndarray, dict[str, Any]]:
         info = dict(observation.info)
         info["sensors"] = dict(observation.sensors)
         return observation.percept.astype(np.float32), info

@@ -1,5 +1,7 @@
 """The World contract seen by the architecture, and the base every fruit-shop world builds on.
 
+``World`` is :class:`architecture.world_api.WorldLike`, the one definition of the contract (re-exported here).
+
 ``reset`` and ``execute`` return an :class:`Observation`. :class:`TaskWorld` is what every world built on
 :class:`twin.world.task.FruitShopTask` shares: the curriculum stage and the policy dispatch. A world provides its
 policies' effects (a table from policy name to a callable), its :class:`Situation` and its observation;
@@ -11,10 +13,11 @@ from __future__ import annotations
 
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from typing import Any, Protocol, runtime_checkable
+from typing import Any
 
 import numpy as np
 
+from architecture.world_api import WorldLike as World
 from twin.world.percept import Percept
 from twin.world.policies import check_policy
 from twin.world.task import FruitShopTask, Situation, Stage
@@ -33,43 +36,6 @@ class Observation:
     percept: Percept
     sensors: dict[str, float]
     info: dict[str, Any] = field(default_factory=dict)
-
-
-@runtime_checkable
-class World(Protocol):
-    """A fruit-shop world: discrete-event, embodied twin, or a real robot behind a driver.
-
-    The curriculum stage is set by the runner through :meth:`set_iteration` from the global iteration count.
-    """
-
-    def reset(self, seed: int | None = None) -> Observation:
-        """Starts a new trial; with ``seed`` the world's generator is re-made from it first."""
-        ...
-
-    def execute(self, policy: str) -> Observation:
-        """Runs one of the eight task policies; a failed precondition is a no-op reported in ``info``."""
-        ...
-
-    def set_iteration(self, iteration: int) -> None:
-        """Sets the global iteration count (selects the curriculum stage)."""
-        ...
-
-    @property
-    def stage(self) -> Stage:
-        """The current curriculum stage."""
-        ...
-
-    def get_state(self) -> dict[str, Any]:
-        """Returns the world state as JSON-friendly values (for resumable runs)."""
-        ...
-
-    def set_state(self, state: dict[str, Any]) -> None:
-        """Restores a state produced by :meth:`get_state`."""
-        ...
-
-    def close(self) -> None:
-        """Releases resources (physics clients, drivers)."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -118,3 +84,6 @@ class TaskWorld:
 
     def _observe(self, policy: str, outcome: PolicyOutcome) -> Observation:
         raise NotImplementedError
+
+
+__all__ = ["Observation", "PolicyOutcome", "TaskWorld", "World"]

@@ -12,21 +12,12 @@ from typing import Final
 import numpy as np
 import numpy.typing as npt
 
+from architecture.config import PERCEPT_FIELDS as MIND_PERCEPT_FIELDS
 from twin.errors import PerceptError
 from twin.world.config import PerceptBounds
 
-PERCEPT_FIELDS: Final[tuple[str, ...]] = (
-    "fruit_distance",
-    "fruit_angle",
-    "fruit_size",
-    "scale_distance",
-    "scale_angle",
-    "scale_active",
-    "scale_state",
-    "fruit_in_left_hand",
-    "fruit_in_right_hand",
-    "button_light",
-)
+#: The one list of the percept fields, shared with the mind (:data:`architecture.config.PERCEPT_FIELDS`).
+PERCEPT_FIELDS: Final[tuple[str, ...]] = MIND_PERCEPT_FIELDS
 PERCEPT_SIZE: Final[int] = len(PERCEPT_FIELDS)
 #: Indices of the binary channels whose rise by exactly 1 is an "effect" (external effectance).
 BINARY_FIELDS: Final[tuple[str, ...]] = ("scale_active", "fruit_in_left_hand", "fruit_in_right_hand",

@@ -4,18 +4,11 @@ from __future__ import annotations
 
 from typing import Final
 
+from architecture.config import TASK_POLICIES
 from twin.errors import PolicyError
 
-POLICY_NAMES: Final[tuple[str, ...]] = (
-    "pick_fruit",
-    "test_fruit",
-    "accept_fruit",
-    "discard_fruit",
-    "change_hands",
-    "place_fruit",
-    "ask_nicely",
-    "press_button",
-)
+#: The one list of the task policies, shared with the mind (:data:`architecture.config.TASK_POLICIES`).
+POLICY_NAMES: Final[tuple[str, ...]] = TASK_POLICIES
 
 
 def check_policy(name: str) -> str:

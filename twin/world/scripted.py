@@ -7,7 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from twin.world.base import Observation, World
+from architecture.world_api import ObservationLike
+from twin.world.base import World
 from twin.world.config import PerceptBounds
 from twin.world.percept import PERCEPT_FIELDS
 
@@ -29,13 +30,13 @@ class ScriptedClassifier:
         """Forgets the previous trial."""
         self._last_policy = ""
 
-    def act(self, observation: Observation) -> str:
+    def act(self, observation: ObservationLike) -> str:
         """Returns the next policy name for ``observation``."""
         policy = self._choose(observation)
         self._last_policy = policy
         return policy
 
-    def _choose(self, observation: Observation) -> str:
+    def _choose(self, observation: ObservationLike) -> str:
         x = observation.percept
         failed = not observation.info.get("success", True)
         if x[_F["scale_active"]] > 0.5:
@@ -65,7 +66,7 @@ class TrialOutcome:
 
     steps: int
     classified: bool
-    last: Observation
+    last: ObservationLike
 
 
 def run_scripted_trial(world: World, policy: ScriptedClassifier, max_steps: int = 20,
