@@ -7,8 +7,8 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from tqdm import tqdm
 
+from twin.cli.progress import Progress
 from twin.env.factory import make_world
 from twin.errors import check_int
 from twin.world.config import WorldConfig
@@ -61,10 +61,12 @@ def run_demo(config: DemoConfig) -> DemoSummary:
     steps: list[int] = []
     classified = 0
     try:
-        for _ in tqdm(range(config.trials), desc="demo trials", disable=not config.progress):
-            outcome = run_scripted_trial(world, policy, config.max_steps)
-            steps.append(outcome.steps)
-            classified += outcome.classified
+        with Progress("demo", enabled=config.progress) as progress:
+            for trial in range(config.trials):
+                outcome = run_scripted_trial(world, policy, config.max_steps)
+                steps.append(outcome.steps)
+                classified += outcome.classified
+                progress.update(trial + 1, config.trials)
     finally:
         world.close()
     return DemoSummary(tuple(steps), classified)

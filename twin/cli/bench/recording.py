@@ -119,7 +119,6 @@ def _sim_s(path: Path) -> float:
 
 def bench_discrete_recording(trials: int = 100, seed: int = 0, storage: str = "mcap") -> RecordingBench:
     """Runs the architecture on the discrete world for ``trials`` trials with a recorder and times the recorder."""
-    import architecture.runtime  # noqa: F401  (one thread per process)
     from architecture.run import RunConfig, run, run_rng
     from twin.env.factory import make_world
     from twin.world.config import WorldConfig
@@ -143,7 +142,6 @@ def bench_discrete_recording(trials: int = 100, seed: int = 0, storage: str = "m
 def bench_twin_recording(trials: int = 2, seed: int = 0, world_name: str = "twin",
                          config: RecorderConfig | None = None) -> RecordingBench:
     """Runs the architecture on the PyBullet twin with a recorder attached to its frames; times the recorder."""
-    import architecture.runtime  # noqa: F401  (one thread per process)
     from architecture.run import RunConfig, run, run_rng
     from logs.attach import FrameSource
     from twin.env.factory import make_world
