@@ -195,6 +195,7 @@ class ClassifierBank:
         self.config = config if config is not None else ClassifierConfig()
         self._layout = _LayerLayout(self.config.layer_sizes)
         self._n = 0
+        self._version = 0
         self._allocate_arrays(initial_capacity)
         self._workspaces: dict[int, _Workspace] = {}
         self._grad = np.zeros(self._layout.n_params, dtype=np.float32)
@@ -216,6 +217,11 @@ class ClassifierBank:
         new: list[np.ndarray] = [self._params, self._adam_m, self._adam_v, self._steps]
         for new_array, old_array in zip(new, old, strict=True):
             new_array[: self._n] = old_array[: self._n]
+
+    @property
+    def version(self) -> int:
+        """A counter that changes whenever any weight changes (allocation, training, loading); for caches."""
+        return self._version
 
     @property
     def n(self) -> int:
@@ -246,6 +252,7 @@ class ClassifierBank:
             self._grow()
         slot = self._n
         self._n += 1
+        self._version += 1
         row = self._params[slot]
         row[:] = 0.0
         kernels, _ = self._layout.row_views(row)
@@ -366,6 +373,7 @@ class ClassifierBank:
             sample_weight: per-sample weights ``(B,)``.
         """
         self._check_slot(slot)
+        self._version += 1
         batch = xb.shape[0]
         x32 = np.ascontiguousarray(xb, dtype=np.float32)
         y32 = np.asarray(yb, dtype=np.float32).reshape(batch, 1)
@@ -410,6 +418,7 @@ class ClassifierBank:
         batch_len = np.minimum(batch_start + batch, n) - batch_start
         c_all = w_all / batch_len.astype(np.float32)[None, :, None]  # weight / size of the sample's batch
         kernels, biases = self._layout.row_views(self._params[slot])
+        self._version += 1
         epochs_run = 0
         with np.errstate(over="ignore"):
             for epoch in range(cfg.epochs):
@@ -429,6 +438,32 @@ class ClassifierBank:
         return bool(np.any(np.abs(target - prediction) > self.config.early_stopping_margin))
 
     # ------------------------------------------------------------------- files
+    def slot_arrays(self, slot: int) -> FloatArray:
+        """The slot's weights, Adam first and second moments as one ``(3, n_params)`` float32 array (a copy)."""
+        self._check_slot(slot)
+        return np.stack([self._params[slot], self._adam_m[slot], self._adam_v[slot]])
+
+    def load_arrays(self, slots: list[FloatArray], steps: list[int], capacity: int) -> None:
+        """Replaces the bank's contents by per-slot :meth:`slot_arrays` and step counts (an exact restore).
+
+        Raises:
+            ValueError: the lists differ in length or an array does not have shape ``(3, n_params)``.
+        """
+        if len(slots) != len(steps):
+            raise ValueError(f"load_arrays: {len(slots)} slot arrays but {len(steps)} step counts")
+        expected = (3, self._layout.n_params)
+        for slot, array in enumerate(slots):
+            if array.shape != expected or array.dtype != np.float32:
+                raise ValueError(f"load_arrays: slot {slot} has shape {array.shape} and dtype {array.dtype}, "
+                                 f"expected {expected} float32")
+        n = len(slots)
+        self._allocate_arrays(max(capacity, n, 1))
+        self._n = n
+        self._version += 1
+        for slot, array in enumerate(slots):
+            self._params[slot], self._adam_m[slot], self._adam_v[slot] = array
+            self._steps[slot] = steps[slot]
+
     def mlp_state_dict(self, slot: int) -> dict[str, torch.Tensor]:
         """The slot's weights as a :class:`PerceptualMLP` state dict (copies, weights transposed to (out, in))."""
         self._check_slot(slot)
@@ -463,6 +498,7 @@ class ClassifierBank:
         n = len(mlps)
         self._allocate_arrays(max(int(state["capacity"]), n, 1))
         self._n = n
+        self._version += 1
         for slot, mlp in enumerate(mlps):
             kernels, biases = self._layout.row_views(self._params[slot])
             for index, (kernel, bias) in enumerate(zip(kernels, biases, strict=True)):

@@ -127,6 +127,9 @@ class PerceptualClassStore:
         self._buffers: list[_PointBuffer] = []
         self._has_points = np.zeros(32, dtype=bool)
         self._has_antipoints = np.zeros(32, dtype=bool)
+        self._version = 0
+        self._probs_key: tuple[int, int, bytes] | None = None
+        self._probs_value = np.zeros(0)
 
     # ------------------------------------------------------------- structure
     @property
@@ -142,6 +145,7 @@ class PerceptualClassStore:
     def create(self) -> int:
         """Creates an empty class with freshly initialised weights; returns its id."""
         cid = self._bank.allocate(self._rng)
+        self._version += 1
         if cid != len(self._buffers):
             raise AssertionError("class ids and bank slots are out of step")
         self._buffers.append(_PointBuffer(self._dim, self.class_config.capacity))
@@ -170,6 +174,7 @@ class PerceptualClassStore:
         """
         buffer = self._check(cid)
         point = self._point(x)
+        self._version += 1
         if positive:
             self._has_points[cid] = True
         else:
@@ -200,10 +205,22 @@ class PerceptualClassStore:
         return result
 
     def probs(self, x: np.ndarray) -> np.ndarray:
-        """Probability of every class on one point ``(dim,)``, shape ``(n_classes,)`` (one batched forward)."""
+        """Probability of every class on one point ``(dim,)``, shape ``(n_classes,)`` (one batched forward).
+
+        The result of the last call is cached (read-only) and returned again for the same point while no class
+        was created, given a sample or trained in between: the cycle asks for the post-action percept's
+        probabilities for the rewards and again for the next iteration's activations.
+        """
+        point = self._point(x)
+        key = (self._version, self._bank.version, point.tobytes())
+        if key == self._probs_key:
+            return self._probs_value
         n = len(self._buffers)
-        raw = self._bank.prob_all(self._point(x))
-        return self._apply_rules(raw, self._has_points[:n], self._has_antipoints[:n])
+        raw = self._bank.prob_all(point)
+        value = self._apply_rules(raw, self._has_points[:n], self._has_antipoints[:n])
+        value.flags.writeable = False
+        self._probs_key, self._probs_value = key, value
+        return value
 
     def prob(self, cid: int, x: np.ndarray) -> float:
         """Probability of one class on one point."""
@@ -223,6 +240,21 @@ class PerceptualClassStore:
     def positive_points(self, cid: int) -> np.ndarray:
         """Every positive point the class ever stored, ``(m, dim)`` (a copy)."""
         return self._check(cid).positives().copy()
+
+    def sample_count(self, cid: int) -> int:
+        """Number of stored samples (points and anti-points) of a class."""
+        return self._check(cid).size
+
+    def samples(self, cid: int, start: int = 0) -> tuple[np.ndarray, np.ndarray]:
+        """Stored samples ``start ..`` of a class in insertion order: points ``(m, dim)`` and labels ``(m,)``.
+
+        Read-only views (samples are only ever appended, so earlier ones never change).
+        """
+        buffer = self._check(cid)
+        points, labels = buffer.points[start:buffer.size], buffer.labels[start:buffer.size]
+        points.flags.writeable = False
+        labels.flags.writeable = False
+        return points, labels
 
     def counts(self, cid: int) -> tuple[int, int]:
         """``(stored points, stored anti-points)`` of a class."""
@@ -283,6 +315,24 @@ class PerceptualClassStore:
         self._has_antipoints = np.zeros(size, dtype=bool)
         self._has_points[:n] = state["has_points"]
         self._has_antipoints[:n] = state["has_antipoints"]
+        self._version += 1
+
+    def restore(self, slots: list[np.ndarray], steps: list[int], capacity: int, points: list[np.ndarray],
+                labels: list[np.ndarray], has_points: np.ndarray, has_antipoints: np.ndarray) -> None:
+        """Replaces the store's contents from plain arrays (the checkpoint format; an exact restore).
+
+        Args:
+            slots: per class, the bank's :meth:`~architecture.classifier.ClassifierBank.slot_arrays`.
+            steps: per class, the Adam step count.
+            capacity: the bank's slot capacity.
+            points: per class, the stored points ``(m, dim)`` in insertion order.
+            labels: per class, the stored labels ``(m,)``.
+            has_points: per class, the ``there_are_points`` flag.
+            has_antipoints: per class, the ``there_are_antipoints`` flag.
+        """
+        self._bank.load_arrays(slots, steps, capacity)
+        self._load_classes({"points": points, "labels": labels, "has_points": has_points,
+                            "has_antipoints": has_antipoints})
 
     def save(self, directory: str | Path) -> None:
         """Writes ``classifiers.pt`` (the bank, torch) and ``points.npz`` (samples, flags, class config)."""

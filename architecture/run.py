@@ -24,7 +24,7 @@ import numpy as np
 
 from architecture.agent import Agent, StepResult
 from architecture.bootstrap import build_memory
-from architecture.checkpoint import load_memory_into, read_loop, restore_world_and_rng, save_checkpoint
+from architecture.checkpoint import CheckpointWriter, load_memory_into, read_loop, restore_world_and_rng
 from architecture.classifier import ClassifierConfig
 from architecture.config import ConditionConfig, builtin_condition
 from architecture.drives import Drive
@@ -39,11 +39,12 @@ from architecture.run_files import (
     EVENTS_FILE,
     ITERATIONS_FILE,
     ITERATIONS_HEADER,
-    LOOP_FILE,
+    CHECKPOINT_FILE,
     MEMORY_DIR,
     MEMORY_SNAPSHOT_FILE,
     TRIALS_FILE,
     TRIALS_HEADER,
+    has_checkpoint,
 )
 from architecture.snapshot import memory_snapshot
 from architecture.validation import Validator
@@ -230,7 +231,7 @@ def _make_agent(config: RunConfig, rng: np.random.Generator) -> Agent:
 
 
 def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Generator, files: _RunFiles,
-          observers: Sequence[RunObserver], progress: ProgressCallback | None) -> RunResult:
+          writer: CheckpointWriter, observers: Sequence[RunObserver], progress: ProgressCallback | None) -> RunResult:
     run_dir = config.run_dir
     flag = _StopFlag()
     start = RunStart(config.condition.name, config.seed, config.to_dict(), config.world,
@@ -240,7 +241,7 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
 
     def checkpoint() -> None:
         files.flush()
-        save_checkpoint(run_dir / MEMORY_DIR, agent, world, rng, {"rows": dict(files.rows)})
+        writer.save(agent, world, rng, {"rows": dict(files.rows)})
 
     def finished() -> bool:
         capped = config.max_iterations is not None and agent.iteration >= config.max_iterations
@@ -308,7 +309,8 @@ def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = 
         load_memory_into(agent, Path(config.memory_from), with_loop=False)
     agent.start(world)
     files = _RunFiles(run_dir, None)
-    return _loop(config, agent, world, rng, files, observers, progress)
+    writer = CheckpointWriter(run_dir / MEMORY_DIR, resume=False)
+    return _loop(config, agent, world, rng, files, writer, observers, progress)
 
 
 def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserver] = (), *,
@@ -333,9 +335,9 @@ def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserve
     folder = Path(run_dir)
     data = read_run_config(folder)
     memory = folder / MEMORY_DIR
-    if not (memory / LOOP_FILE).is_file():
+    if not has_checkpoint(memory):
         raise RunFolderMissingError(f"resume={str(folder)!r}: the run folder has no checkpoint "
-                                    f"({MEMORY_DIR}/{LOOP_FILE}); only a run that was started can be resumed")
+                                    f"({MEMORY_DIR}/{CHECKPOINT_FILE}); only a run that was started can be resumed")
     done_trials = int(read_loop(memory)["agent"]["trial"])
     if trials is not None:
         Validator(ArchitectureConfigError).integer("run.trials", trials, max(done_trials, 1))
@@ -349,7 +351,8 @@ def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserve
     load_memory_into(agent, memory, with_loop=True)
     restore_world_and_rng(memory, world, rng)
     files = _RunFiles(folder, read_loop(memory)["rows"])
-    return _loop(config, agent, world, rng, files, observers, progress)
+    writer = CheckpointWriter(memory, resume=True)
+    return _loop(config, agent, world, rng, files, writer, observers, progress)
 
 
 def read_run_config(run_dir: str | Path) -> dict[str, Any]:

@@ -6,6 +6,7 @@ readers of run folders need not load torch.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Final
 
 CONFIG_FILE: Final = "config.json"
@@ -15,7 +16,15 @@ EVENTS_FILE: Final = "events.jsonl"
 MEMORY_SNAPSHOT_FILE: Final = "memory.json"
 MEMORY_DIR: Final = "memory"
 DONE_FILE: Final = "DONE"
-#: The checkpoint's loop state inside ``MEMORY_DIR``; a run folder with it and without ``DONE`` can be resumed.
+#: The checkpoint inside ``MEMORY_DIR`` (``architecture.checkpoint``, format v2: a link to the current manifest);
+#: a run folder with it (or the previous format's ``LOOP_FILE``) and without ``DONE`` can be resumed.
+CHECKPOINT_FILE: Final = "checkpoint.json"
+#: The previous checkpoint format's loop state inside ``MEMORY_DIR`` (still read).
 LOOP_FILE: Final = "loop.json"
 TRIALS_HEADER: Final = "iteration,trial,iterations,finished\n"
 ITERATIONS_HEADER: Final = "iteration,trial,stage,policy,success,rewards,n_goals,n_pnodes,n_cnodes\n"
+
+
+def has_checkpoint(memory_dir: Path) -> bool:
+    """True when ``memory_dir`` holds a checkpoint of either format."""
+    return (memory_dir / CHECKPOINT_FILE).is_file() or (memory_dir / LOOP_FILE).is_file()

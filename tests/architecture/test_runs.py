@@ -40,7 +40,7 @@ def test_short_run_of_each_condition(tmp_path: Path, condition: str) -> None:
         assert {n["name"] for n in goals} >= {"novelty_goal", "goal_0"}  # progress rewarded after it. 200
     else:
         assert "effect_goal" in classes
-    assert (tmp_path / "DONE").is_file() and (tmp_path / "memory" / "graph.json").is_file()
+    assert (tmp_path / "DONE").is_file() and (tmp_path / "memory" / "checkpoint.json").is_file()
     for name in ("config.json", "events.jsonl"):
         assert (tmp_path / name).is_file()
 

@@ -35,7 +35,7 @@ def test_signal_leaves_a_resumable_run(tmp_path: Path, signum: int) -> None:
     assert process.returncode == 0, err
     assert "interrupted" in out
     assert not (stopped / "DONE").exists()
-    assert (stopped / "memory" / "loop.json").exists() and (stopped / "memory.json").exists()
+    assert (stopped / "memory" / "checkpoint.json").exists() and (stopped / "memory.json").exists()
     assert 10 <= _rows(stopped / "trials.csv") < TRIALS
 
     resumed = run_command(RunCommandConfig(resume=str(stopped), progress=False))

@@ -7,7 +7,6 @@ their role.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -173,23 +172,7 @@ def node_counts(run: RunResult) -> dict[str, int]:
 
 
 def open_class_store(memory_dir: Path) -> ClassSource:
-    """Loads the perceptual classes a run saved in ``memory_dir`` (configs read from the saved files)."""
-    import torch
+    """Loads the perceptual classes a run saved in ``memory_dir`` (either format; configs read from the files)."""
+    from architecture.checkpoint import open_store
 
-    from architecture.classifier import ClassifierConfig
-    from architecture.perceptual_class import (
-        BANK_FILE,
-        POINTS_FILE,
-        PerceptualClassConfig,
-        PerceptualClassStore,
-    )
-    from architecture.runtime import configure_torch
-
-    configure_torch()
-    bank_state = torch.load(memory_dir / BANK_FILE, weights_only=True)
-    with np.load(memory_dir / POINTS_FILE, allow_pickle=False) as data:
-        class_config = PerceptualClassConfig(**json.loads(str(data["class_config"])))
-    store = PerceptualClassStore(ClassifierConfig.from_dict(bank_state["config"]), class_config,
-                                 np.random.default_rng(0))  # the generator is only used to create/train classes
-    store.load(memory_dir)
-    return store
+    return open_store(memory_dir)

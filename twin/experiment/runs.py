@@ -15,7 +15,7 @@ from architecture.config import CONDITION_NAMES, ConditionConfig, builtin_condit
 from architecture.config import load_condition as load_condition_file
 from architecture.events import RunObserver
 from architecture.run import ProgressCallback, RunConfig, RunResult, read_run_config, resume, run, run_rng
-from architecture.run_files import CONFIG_FILE, DONE_FILE, LOOP_FILE, MEMORY_DIR
+from architecture.run_files import CONFIG_FILE, DONE_FILE, MEMORY_DIR, has_checkpoint
 from twin.env.factory import WORLD_NAMES, make_world
 from twin.errors import ConfigError, check_int
 from twin.world.base import World
@@ -76,7 +76,7 @@ def resolve_condition(name_or_path: str) -> ConditionConfig:
 def can_resume(run_dir: Path) -> bool:
     """True when ``run_dir`` holds an unfinished run with a checkpoint to continue from."""
     return (not (run_dir / DONE_FILE).is_file() and (run_dir / CONFIG_FILE).is_file()
-            and (run_dir / MEMORY_DIR / LOOP_FILE).is_file())
+            and has_checkpoint(run_dir / MEMORY_DIR))
 
 
 def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
