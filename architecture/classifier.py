@@ -238,6 +238,10 @@ class ClassifierBank:
         self._check_slot(slot)
         return int(self._steps[slot])
 
+    def step_counts(self) -> np.ndarray:
+        """Adam steps taken so far by every allocated classifier, shape ``(n,)`` int64 (a copy)."""
+        return self._steps[: self._n].copy()
+
     def _check_slot(self, slot: int) -> None:
         if not 0 <= slot < self._n:
             raise IndexError(f"classifier slot {slot} is not allocated (bank holds {self._n})")
@@ -417,19 +421,90 @@ class ClassifierBank:
         batch_start = (position // batch) * batch
         batch_len = np.minimum(batch_start + batch, n) - batch_start
         c_all = w_all / batch_len.astype(np.float32)[None, :, None]  # weight / size of the sample's batch
-        kernels, biases = self._layout.row_views(self._params[slot])
         self._version += 1
-        epochs_run = 0
         with np.errstate(over="ignore"):
-            for epoch in range(cfg.epochs):
-                xe, ye, ce = x_all[epoch], y_all[epoch], c_all[epoch]
-                for start in range(0, n, batch):
-                    stop = min(start + batch, n)
-                    self._gradient(kernels, biases, xe[start:stop], ye[start:stop], ce[start:stop])
-                    self._adam_step(slot)
-                epochs_run += 1
-                if cfg.early_stopping and not self._any_triggers(slot, x32, y):
-                    break
+            return self._fit(slot, x_all, y_all, c_all, x32, y)
+
+    def _fit(self, slot: int, x_all: FloatArray, y_all: FloatArray, c_all: FloatArray, x32: FloatArray,
+             y: FloatArray) -> int:
+        """The epochs of :meth:`train` on pre-shuffled ``(epochs, N, ...)`` inputs, labels and loss coefficients.
+
+        The same float32 operations in the same order as :meth:`_gradient` + :meth:`_adam_step` per mini-batch
+        (so the same bits), fused into one loop with every buffer, view and per-step Adam scalar prepared up
+        front; the last layer's input gradient, an outer product, is one multiply instead of a K=1 matmul.
+        """
+        cfg = self.config
+        n = x32.shape[0]
+        batch = cfg.batch_size
+        starts = [(start, min(start + batch, n)) for start in range(0, n, batch)]
+        spaces = [self._workspace(stop - start) for start, stop in starts]
+        kernels, biases = self._layout.row_views(self._params[slot])
+        kernels_t = [kernel.T for kernel in kernels]
+        grad_kernels, grad_biases = self._grad_kernels, self._grad_biases
+        last = len(kernels) - 1
+        outer_last = kernels[last].shape[1] == 1
+        p, m, v, g, tmp = self._params[slot], self._adam_m[slot], self._adam_v[slot], self._grad, self._tmp
+        one_minus_beta1, beta2 = np.float32(1.0 - cfg.beta1), np.float32(cfg.beta2)
+        one_minus_beta2, eps = np.float32(1.0 - cfg.beta2), np.float32(cfg.eps)
+        first_step = int(self._steps[slot]) + 1
+        matmul, maximum, multiply, greater, add_reduce = np.matmul, np.maximum, np.multiply, np.greater, np.add.reduce
+        step = first_step
+        epochs_run = 0
+        for epoch in range(cfg.epochs):
+            xe, ye, ce = x_all[epoch], y_all[epoch], c_all[epoch]
+            for (start, stop), space in zip(starts, spaces, strict=True):
+                xb = xe[start:stop]
+                act, delta, mask = space.act, space.delta, space.mask
+                # forward
+                h = xb
+                for index in range(last):
+                    a = act[index]
+                    matmul(h, kernels[index], out=a)
+                    a += biases[index]
+                    maximum(a, 0.0, out=a)
+                    h = a
+                z = act[last]
+                matmul(h, kernels[last], out=z)
+                z += biases[last]
+                # dL/dz = coef * (sigmoid(z) - y)
+                dz = delta[last]
+                np.negative(z, out=dz)
+                np.exp(dz, out=dz)
+                dz += 1.0
+                np.reciprocal(dz, out=dz)
+                dz -= ye[start:stop]
+                dz *= ce[start:stop]
+                # backward
+                for index in range(last, -1, -1):
+                    below = act[index - 1] if index > 0 else xb
+                    matmul(below.T, delta[index], out=grad_kernels[index])
+                    add_reduce(delta[index], axis=0, out=grad_biases[index])
+                    if index > 0:
+                        if index == last and outer_last:
+                            multiply(delta[index], kernels_t[index], out=delta[index - 1])
+                        else:
+                            matmul(delta[index], kernels_t[index], out=delta[index - 1])
+                        greater(act[index - 1], 0.0, out=mask[index - 1])
+                        delta[index - 1] *= mask[index - 1]
+                # Adam (torch.optim.Adam's formula, as _adam_step)
+                np.subtract(g, m, out=tmp)
+                tmp *= one_minus_beta1
+                m += tmp
+                v *= beta2
+                multiply(g, g, out=tmp)
+                tmp *= one_minus_beta2
+                v += tmp
+                np.sqrt(v, out=tmp)
+                tmp /= np.float32(math.sqrt(1.0 - cfg.beta2 ** step))
+                tmp += eps
+                np.divide(m, tmp, out=tmp)
+                tmp *= np.float32(cfg.learning_rate / (1.0 - cfg.beta1 ** step))
+                p -= tmp
+                step += 1
+                self._steps[slot] = step - 1
+            epochs_run += 1
+            if cfg.early_stopping and not self._any_triggers(slot, x32, y):
+                break
         return epochs_run
 
     def _any_triggers(self, slot: int, x32: FloatArray, y: FloatArray) -> bool:

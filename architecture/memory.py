@@ -33,6 +33,7 @@ class LongTermMemory:
         self.nodes: dict[str, Node] = {}
         self._goal_order: list[Goal] | None = None
         self._depths: dict[str, int] | None = None
+        self._by_kind: dict[type[Node], list[Node]] = {}
 
     # ------------------------------------------------------------------ nodes
     def add(self, node: N) -> N:
@@ -45,6 +46,7 @@ class LongTermMemory:
         self.nodes[node.name] = node
         self._goal_order = None
         self._depths = None
+        self._by_kind.clear()
         return node
 
     def get(self, name: str, kind: type[N]) -> N:
@@ -55,8 +57,12 @@ class LongTermMemory:
         return node
 
     def of_type(self, kind: type[N]) -> list[N]:
-        """All nodes that are instances of ``kind``, in creation order."""
-        return [node for node in self.nodes.values() if isinstance(node, kind)]
+        """All nodes that are instances of ``kind``, in creation order (a new list; cached until a node is added)."""
+        cached = self._by_kind.get(kind)
+        if cached is None:
+            cached = [node for node in self.nodes.values() if isinstance(node, kind)]
+            self._by_kind[kind] = cached
+        return list(cached)  # type: ignore[arg-type]
 
     def __contains__(self, name: object) -> bool:
         return name in self.nodes
@@ -148,4 +154,5 @@ class LongTermMemory:
                 raise MemoryError_(f"unknown node kind {entry['kind']!r}; known: {sorted(NODE_CLASSES)}")
             node = kind.from_state(entry)
             memory.nodes[node.name] = node
+        memory._by_kind.clear()
         return memory

@@ -174,11 +174,10 @@ class PerceptualClassStore:
         """
         buffer = self._check(cid)
         point = self._point(x)
-        self._version += 1
-        if positive:
-            self._has_points[cid] = True
-        else:
-            self._has_antipoints[cid] = True
+        flags = self._has_points if positive else self._has_antipoints
+        if not flags[cid]:
+            flags[cid] = True
+            self._version += 1  # the flags change probabilities; stored samples do not, training bumps the bank's
         both = bool(self._has_points[cid] and self._has_antipoints[cid])
         raw = float(self._bank.prob(cid, point[None, :])[0]) if both else 0.0
         prediction = 2.0 * raw - 1.0
