@@ -25,6 +25,8 @@ The previous format (``graph.json``, ``classifiers.pt`` + ``points.npz``, ``rng.
 from __future__ import annotations
 
 import dataclasses
+import functools
+import io
 import json
 import logging
 import os
@@ -56,6 +58,7 @@ WORLD_FILE = "world.json"
 LEGACY_FILES = (GRAPH_FILE, RNG_FILE, WORLD_FILE, LOOP_FILE, "classifiers.pt", "points.npz")
 
 
+@functools.cache
 def sample_dtype(dim: int) -> np.dtype[Any]:
     """The record of the samples log: class id (int32), label (uint8, 1 = point), the point (``dim`` float64)."""
     return np.dtype([("cid", "<i4"), ("positive", "u1"), ("x", "<f8", (dim,))])
@@ -146,6 +149,7 @@ class CheckpointWriter:
         self._points_file = f"{POINTS_PREFIX}{self._generation + 1:08d}.bin"
         self._swept = False
         self._configs: tuple[int, dict[str, Any], dict[str, Any]] | None = None
+        self._header: tuple[int, bytes] | None = None
         if resume and manifest is not None:
             classes = manifest["classes"]
             self._slots = [_SlotFile(str(s["file"]), int(s["steps"])) for s in classes["slots"]]
@@ -158,6 +162,14 @@ class CheckpointWriter:
         """The number of the last committed checkpoint in the folder (0: none)."""
         return self._generation
 
+    def _slot_header(self, n_params: int) -> bytes:
+        if self._header is None or self._header[0] != n_params:
+            buffer = io.BytesIO()
+            np.lib.format.write_array_header_1_0(
+                buffer, {"descr": np.dtype(np.float32).str, "fortran_order": False, "shape": (3, n_params)})
+            self._header = (n_params, buffer.getvalue())
+        return self._header[1]
+
     def _write_slots(self, store: PerceptualClassStore, generation: int) -> tuple[list[_SlotFile], list[str]]:
         bank = store.bank
         slots = list(self._slots[: bank.n])
@@ -168,9 +180,13 @@ class CheckpointWriter:
             if slot < len(slots) and slots[slot].steps == steps:
                 continue
             name = f"{BANK_DIR}/slot{slot:05d}-{generation:08d}.npy"
-            np.save(self.folder / name, bank.slot_arrays(slot), allow_pickle=False)
-            if self.config.fsync:
-                _fsync_path(self.folder / name)
+            with (self.folder / name).open("wb") as handle:
+                handle.write(self._slot_header(bank.config.n_params))
+                for row in bank.slot_views(slot):  # the (3, n_params) array of slot_arrays, without a copy
+                    handle.write(row.data)
+                if self.config.fsync:
+                    handle.flush()
+                    os.fsync(handle.fileno())
             if slot < len(slots):
                 superseded.append(slots[slot].file)
                 slots[slot] = _SlotFile(name, steps)
@@ -234,7 +250,7 @@ class CheckpointWriter:
         }
         name = f"{MANIFEST_PREFIX}{generation:08d}.json"
         with (self.folder / name).open("w") as handle:
-            handle.write(json.dumps(manifest))
+            handle.write(json.dumps(manifest, separators=(",", ":")))
             if self.config.fsync:
                 handle.flush()
                 os.fsync(handle.fileno())

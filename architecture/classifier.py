@@ -518,6 +518,14 @@ class ClassifierBank:
         self._check_slot(slot)
         return np.stack([self._params[slot], self._adam_m[slot], self._adam_v[slot]])
 
+    def slot_views(self, slot: int) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Read-only views of the slot's weights, Adam first and second moments (each ``(n_params,)`` float32)."""
+        self._check_slot(slot)
+        views = (self._params[slot], self._adam_m[slot], self._adam_v[slot])
+        for view in views:
+            view.flags.writeable = False
+        return views
+
     def load_arrays(self, slots: list[FloatArray], steps: list[int], capacity: int) -> None:
         """Replaces the bank's contents by per-slot :meth:`slot_arrays` and step counts (an exact restore).
 
