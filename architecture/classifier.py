@@ -160,6 +160,14 @@ class _LayerLayout:
         biases = [row[b] for b in self.bias]
         return kernels, biases
 
+    def augmented_views(self, row: FloatArray) -> list[FloatArray]:
+        """Per layer, the kernel with its bias as one more row: ``(in + 1, out)`` views into one flat row.
+
+        The row layout puts each bias right after its kernel, so ``[kernel; bias]`` is one contiguous block.
+        """
+        return [row[k.start:b.stop].reshape(fan_in + 1, fan_out)
+                for k, b, (fan_in, fan_out) in zip(self.kernel, self.bias, self.shapes, strict=True)]
+
     def stacked_views(self, rows: FloatArray) -> tuple[list[FloatArray], list[FloatArray]]:
         """Kernel ``(n, in, out)`` and bias ``(n, out)`` views into a ``(n, n_params)`` array."""
         n = rows.shape[0]
@@ -172,10 +180,16 @@ class _LayerLayout:
 
 
 class _Workspace:
-    """Preallocated activations and gradient buffers for one mini-batch size."""
+    """Preallocated activations and gradient buffers for one mini-batch size.
+
+    ``act_ones[k]`` is layer ``k``'s activation with a column of ones appended (``(batch, out + 1)``), the input
+    of layer ``k + 1`` in the fused training loop; ``act[k]`` of the hidden layers is a view of its first
+    ``out`` columns.
+    """
 
     def __init__(self, shapes: list[tuple[int, int]], batch: int) -> None:
-        self.act = [np.empty((batch, fan_out), dtype=np.float32) for _, fan_out in shapes]
+        self.act_ones = [np.ones((batch, fan_out + 1), dtype=np.float32) for _, fan_out in shapes[:-1]]
+        self.act = [a[:, :-1] for a in self.act_ones] + [np.empty((batch, shapes[-1][1]), dtype=np.float32)]
         self.delta = [np.empty((batch, fan_out), dtype=np.float32) for _, fan_out in shapes]
         self.mask = [np.empty((batch, fan_out), dtype=bool) for _, fan_out in shapes]
 
@@ -429,43 +443,60 @@ class ClassifierBank:
              y: FloatArray) -> int:
         """The epochs of :meth:`train` on pre-shuffled ``(epochs, N, ...)`` inputs, labels and loss coefficients.
 
-        The same float32 operations in the same order as :meth:`_gradient` + :meth:`_adam_step` per mini-batch
-        (so the same bits), fused into one loop with every buffer, view and per-step Adam scalar prepared up
-        front; the last layer's input gradient, an outer product, is one multiply instead of a K=1 matmul.
+        The same float32 values as :meth:`_gradient` + :meth:`_adam_step` per mini-batch (bit for bit, checked
+        in ``tests/test_arch_speed_kernels.py``), with less work per step:
+
+        * every buffer, view and constant is prepared once per call;
+        * each layer's input carries a column of ones and its kernel the bias as one more row (they are
+          adjacent in the flat row), so one matmul gives ``h @ W + b`` and one ``[h, 1].T @ delta`` gives the
+          kernel and the bias gradients. OpenBLAS accumulates each output over k in order, so adding the bias
+          as the last product (``1 * b``) and summing the bias gradient as products ``1 * delta`` round
+          exactly like the separate add and the axis-0 sum; the output layer's single-column bias gradient
+          keeps ``np.add.reduce`` (numpy sums a contiguous column pairwise), and a one-sample batch (a gemv
+          in OpenBLAS, which splits its sums) takes the plain :meth:`_gradient`;
+        * the output layer's input gradient, an outer product, is one multiply instead of a K = 1 matmul (the
+          same single products; the hidden layers keep ``delta @ W.T`` on the transposed view: a transposed
+          copy is faster but OpenBLAS then sums in another order for some batch sizes).
         """
         cfg = self.config
         n = x32.shape[0]
         batch = cfg.batch_size
         starts = [(start, min(start + batch, n)) for start in range(0, n, batch)]
         spaces = [self._workspace(stop - start) for start, stop in starts]
-        kernels, biases = self._layout.row_views(self._params[slot])
-        kernels_t = [kernel.T for kernel in kernels]
-        grad_kernels, grad_biases = self._grad_kernels, self._grad_biases
-        last = len(kernels) - 1
+        x_ones = np.ones((*x_all.shape[:2], x_all.shape[2] + 1), dtype=np.float32)
+        x_ones[..., :-1] = x_all
+        row = self._params[slot]
+        weights = self._layout.augmented_views(row)
+        kernels, biases = self._layout.row_views(row)
+        last = len(weights) - 1
+        transposed = [kernel.T for kernel in kernels]
+        grads = self._layout.augmented_views(self._grad)
+        last_bias_grad = grads[last][-1]
         outer_last = kernels[last].shape[1] == 1
-        p, m, v, g, tmp = self._params[slot], self._adam_m[slot], self._adam_v[slot], self._grad, self._tmp
+        p, m, v, g, tmp = row, self._adam_m[slot], self._adam_v[slot], self._grad, self._tmp
         one_minus_beta1, beta2 = np.float32(1.0 - cfg.beta1), np.float32(cfg.beta2)
         one_minus_beta2, eps = np.float32(1.0 - cfg.beta2), np.float32(cfg.eps)
-        first_step = int(self._steps[slot]) + 1
-        matmul, maximum, multiply, greater, add_reduce = np.matmul, np.maximum, np.multiply, np.greater, np.add.reduce
-        step = first_step
+        matmul, maximum, multiply, greater = np.matmul, np.maximum, np.multiply, np.greater
+        step = int(self._steps[slot]) + 1
         epochs_run = 0
         for epoch in range(cfg.epochs):
-            xe, ye, ce = x_all[epoch], y_all[epoch], c_all[epoch]
+            xe, ye, ce = x_ones[epoch], y_all[epoch], c_all[epoch]
             for (start, stop), space in zip(starts, spaces, strict=True):
+                if stop - start == 1:  # a one-sample batch: OpenBLAS takes its gemv path, so no bias fusion
+                    self._gradient(kernels, biases, x_all[epoch, start:stop], ye[start:stop], ce[start:stop])
+                    self._adam_step(slot)
+                    step += 1
+                    continue
                 xb = xe[start:stop]
-                act, delta, mask = space.act, space.delta, space.mask
-                # forward
+                act, act_ones, delta, mask = space.act, space.act_ones, space.delta, space.mask
+                # forward: h_{k+1} = relu([h_k, 1] @ [W_k; b_k])
                 h = xb
                 for index in range(last):
-                    a = act[index]
-                    matmul(h, kernels[index], out=a)
-                    a += biases[index]
-                    maximum(a, 0.0, out=a)
-                    h = a
+                    matmul(h, weights[index], out=act[index])
+                    maximum(act[index], 0.0, out=act[index])
+                    h = act_ones[index]
                 z = act[last]
-                matmul(h, kernels[last], out=z)
-                z += biases[last]
+                matmul(h, weights[last], out=z)
                 # dL/dz = coef * (sigmoid(z) - y)
                 dz = delta[last]
                 np.negative(z, out=dz)
@@ -474,16 +505,17 @@ class ClassifierBank:
                 np.reciprocal(dz, out=dz)
                 dz -= ye[start:stop]
                 dz *= ce[start:stop]
-                # backward
+                # backward: [dW_k; db_k] = [h_k, 1].T @ delta_k
                 for index in range(last, -1, -1):
-                    below = act[index - 1] if index > 0 else xb
-                    matmul(below.T, delta[index], out=grad_kernels[index])
-                    add_reduce(delta[index], axis=0, out=grad_biases[index])
+                    below = act_ones[index - 1] if index > 0 else xb
+                    matmul(below.T, delta[index], out=grads[index])
+                    if index == last:
+                        np.add.reduce(delta[index], axis=0, out=last_bias_grad)
                     if index > 0:
                         if index == last and outer_last:
-                            multiply(delta[index], kernels_t[index], out=delta[index - 1])
+                            multiply(delta[index], transposed[index], out=delta[index - 1])
                         else:
-                            matmul(delta[index], kernels_t[index], out=delta[index - 1])
+                            matmul(delta[index], transposed[index], out=delta[index - 1])
                         greater(act[index - 1], 0.0, out=mask[index - 1])
                         delta[index - 1] *= mask[index - 1]
                 # Adam (torch.optim.Adam's formula, as _adam_step)
@@ -500,8 +532,8 @@ class ClassifierBank:
                 np.divide(m, tmp, out=tmp)
                 tmp *= np.float32(cfg.learning_rate / (1.0 - cfg.beta1 ** step))
                 p -= tmp
+                self._steps[slot] = step
                 step += 1
-                self._steps[slot] = step - 1
             epochs_run += 1
             if cfg.early_stopping and not self._any_triggers(slot, x32, y):
                 break
