@@ -30,6 +30,7 @@ import io
 import json
 import logging
 import os
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -150,6 +151,8 @@ class CheckpointWriter:
         self._swept = False
         self._configs: tuple[int, dict[str, Any], dict[str, Any]] | None = None
         self._header: tuple[int, bytes] | None = None
+        self.seconds = 0.0
+        """Wall time spent in :meth:`save` so far."""
         if resume and manifest is not None:
             classes = manifest["classes"]
             self._slots = [_SlotFile(str(s["file"]), int(s["steps"])) for s in classes["slots"]]
@@ -227,6 +230,7 @@ class CheckpointWriter:
             rng: the run's generator (its bit generator's state is saved).
             extra: more loop values (the runner's file row counts), stored beside the agent's state.
         """
+        started = time.perf_counter()
         store = _store_of(agent)
         generation = self._generation + 1
         slots, superseded = self._write_slots(store, generation)
@@ -269,6 +273,7 @@ class CheckpointWriter:
         if not self._swept:
             self._sweep()
             self._swept = True
+        self.seconds += time.perf_counter() - started
 
     def _sweep(self) -> None:
         """Deletes every data or old-format file the committed manifest does not name (left by a kill)."""

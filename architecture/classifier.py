@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -210,6 +211,8 @@ class ClassifierBank:
         self._layout = _LayerLayout(self.config.layer_sizes)
         self._n = 0
         self._version = 0
+        self.train_seconds = 0.0
+        """Wall time spent in :meth:`train` so far."""
         self._allocate_arrays(initial_capacity)
         self._workspaces: dict[int, _Workspace] = {}
         self._grad = np.zeros(self._layout.n_params, dtype=np.float32)
@@ -415,6 +418,7 @@ class ClassifierBank:
             labels: ``(N,)``, 1 for positives and 0 for negatives (booleans accepted).
             rng: the run's generator (permutations are drawn for all epochs up front).
         """
+        started = time.perf_counter()
         self._check_slot(slot)
         cfg = self.config
         x32 = np.ascontiguousarray(points, dtype=np.float32)
@@ -437,7 +441,9 @@ class ClassifierBank:
         c_all = w_all / batch_len.astype(np.float32)[None, :, None]  # weight / size of the sample's batch
         self._version += 1
         with np.errstate(over="ignore"):
-            return self._fit(slot, x_all, y_all, c_all, x32, y)
+            epochs = self._fit(slot, x_all, y_all, c_all, x32, y)
+        self.train_seconds += time.perf_counter() - started
+        return epochs
 
     def _fit(self, slot: int, x_all: FloatArray, y_all: FloatArray, c_all: FloatArray, x32: FloatArray,
              y: FloatArray) -> int:

@@ -127,6 +127,8 @@ class RunResult:
         run_dir: the run folder. iterations: iterations done. trials: trials done.
         done: the trial target was reached (``DONE`` written). interrupted: stopped by a signal or
         ``stop_after_iterations``.
+        checkpoint_s: wall time this call spent writing checkpoints.
+        training_s: wall time this call spent in training calls of the perceptual classes.
     """
 
     run_dir: Path
@@ -134,6 +136,8 @@ class RunResult:
     trials: int
     done: bool
     interrupted: bool
+    checkpoint_s: float = 0.0
+    training_s: float = 0.0
 
 
 #: Called after every trial end with (trials done, trial target); the CLI draws its progress from it.
@@ -248,6 +252,7 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
         return agent.trial >= config.trials or capped
 
     interrupted = False
+    training_before = agent.store.bank.train_seconds if isinstance(agent.store, PerceptualClassStore) else 0.0
     if progress is not None:
         progress(agent.trial, config.trials)
     with _signal_handlers(flag):
@@ -285,7 +290,9 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
         (run_dir / DONE_FILE).write_text(f"{agent.iteration} iterations, {agent.trial} trials\n")
     for observer in observers:
         observer.on_run_end()
-    return RunResult(run_dir, agent.iteration, agent.trial, done, interrupted)
+    training_s = agent.store.bank.train_seconds - training_before if isinstance(agent.store, PerceptualClassStore) \
+        else 0.0
+    return RunResult(run_dir, agent.iteration, agent.trial, done, interrupted, writer.seconds, training_s)
 
 
 def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = (), *,

@@ -4,8 +4,8 @@ Each function builds its own store from a fixed seed, runs warm-ups, times ``rep
 ``time.perf_counter`` and returns a :class:`Timing` (median and quartiles in milliseconds).
 
 Budgets: evaluating 40 classes on one point well under 1 ms (one iteration's evaluation), a full warm-started
-50-epoch training call on 400 points <= 60 ms median, a containment test in both directions on 2 x 4096 points
-<= 10 ms.
+50-epoch training call on 400 points <= ``TRAIN_CALL_BUDGET_MS`` median (issue #14: 20 ms), a containment test
+in both directions on 2 x 4096 points <= 10 ms.
 """
 
 from __future__ import annotations
@@ -18,6 +18,9 @@ import numpy as np
 
 from architecture.classifier import ClassifierConfig
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
+
+#: Median budget of one warm-started training call, 400 points x 50 epochs (issue #14).
+TRAIN_CALL_BUDGET_MS = 20.0
 
 
 @dataclass(frozen=True)
@@ -95,7 +98,7 @@ def bench_train_call(n_points: int = 400, repeats: int = 7, seed: int = 0) -> Ti
     points, labels = _box_stream(rng, n_points)
     bank = store.bank
     return _time(f"training call, {n_points} points, {bank.config.epochs} epochs",
-                 lambda: bank.train(cid, points, labels, rng), repeats, 3, 60.0)
+                 lambda: bank.train(cid, points, labels, rng), repeats, 3, TRAIN_CALL_BUDGET_MS)
 
 
 def bench_containment(n_points: int = 4096, repeats: int = 50, seed: int = 0) -> Timing:

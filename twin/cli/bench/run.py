@@ -21,6 +21,10 @@ from twin.cli.bench.mind import Timing
 from twin.env.factory import make_world
 from twin.world.config import WorldConfig
 
+#: Budgets of issue #14: one iteration without training, and the share of a run spent writing checkpoints.
+ITERATION_BUDGET_MS = 0.5
+CHECKPOINT_SHARE_BUDGET = 0.05
+
 
 def _training_steps(store: PerceptualClassStore) -> int:
     return sum(store.bank.steps(slot) for slot in range(store.n_classes))
@@ -61,24 +65,36 @@ def bench_iteration(min_classes: int = 40, timed_iterations: int = 1000, seed: i
     return Timing(f"one iteration without training ({store.n_classes} classes: {learned} learned in "
                   f"{growth_iterations} iterations + filler; full condition)",
                   float(np.median(values)), float(np.percentile(values, 25)), float(np.percentile(values, 75)),
-                  len(values), budget_ms=1.0)
+                  len(values), budget_ms=ITERATION_BUDGET_MS)
 
 
 @dataclass(frozen=True)
 class RunTiming:
-    """Wall time of one whole run."""
+    """Wall time of one whole run and its split: checkpoint writing, training calls, the rest."""
 
     condition: str
     trials: int
     iterations: int
     wall_s: float
     budget_s: float | None = None
+    checkpoint_s: float = 0.0
+    training_s: float = 0.0
+
+    @property
+    def checkpoint_share(self) -> float:
+        """Share of the wall time spent writing checkpoints."""
+        return self.checkpoint_s / self.wall_s if self.wall_s > 0 else 0.0
 
     def __str__(self) -> str:
         budget = "" if self.budget_s is None else (
             f" (budget {self.budget_s:g} s: " + ("ok" if self.wall_s <= self.budget_s else "OVER") + ")")
+        share = self.checkpoint_share
+        rest = self.wall_s - self.checkpoint_s - self.training_s
         return (f"{self.condition} run, {self.trials} trials ({self.iterations} iterations): "
-                f"{self.wall_s:.1f} s wall{budget}")
+                f"{self.wall_s:.1f} s wall{budget}; checkpoints {self.checkpoint_s:.2f} s = {100 * share:.1f} % "
+                f"(budget {100 * CHECKPOINT_SHARE_BUDGET:g} %: "
+                f"{'ok' if share <= CHECKPOINT_SHARE_BUDGET else 'OVER'}), training {self.training_s:.1f} s, "
+                f"rest {rest:.1f} s")
 
 
 def bench_run(condition: str = "baseline", trials: int = 750, seed: int = 0) -> RunTiming:
@@ -91,4 +107,5 @@ def bench_run(condition: str = "baseline", trials: int = 750, seed: int = 0) -> 
         result = run(config, world, rng=rng)
         wall_s = time.perf_counter() - start
     return RunTiming(condition, result.trials, result.iterations, wall_s,
-                     budget_s=60.0 if condition == "baseline" and trials == 750 else None)
+                     budget_s=60.0 if condition == "baseline" and trials == 750 else None,
+                     checkpoint_s=result.checkpoint_s, training_s=result.training_s)
