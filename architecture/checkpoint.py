@@ -59,6 +59,10 @@ WORLD_FILE = "world.json"
 LEGACY_FILES = (GRAPH_FILE, RNG_FILE, WORLD_FILE, LOOP_FILE, "classifiers.pt", "points.npz")
 
 
+_SEPARATORS = (",", ":")
+_GRAPH_PLACEHOLDER = "@graph@"
+
+
 @functools.cache
 def sample_dtype(dim: int) -> np.dtype[Any]:
     """The record of the samples log: class id (int32), label (uint8, 1 = point), the point (``dim`` float64)."""
@@ -151,6 +155,7 @@ class CheckpointWriter:
         self._swept = False
         self._configs: tuple[int, dict[str, Any], dict[str, Any]] | None = None
         self._header: tuple[int, bytes] | None = None
+        self._node_json: dict[str, tuple[dict[str, Any], str]] = {}
         self.seconds = 0.0
         """Wall time spent in :meth:`save` so far."""
         if resume and manifest is not None:
@@ -164,6 +169,19 @@ class CheckpointWriter:
     def generation(self) -> int:
         """The number of the last committed checkpoint in the folder (0: none)."""
         return self._generation
+
+    def _graph_json(self, memory: LongTermMemory) -> str:
+        """``json.dumps(memory.state_dict())``, re-encoding only the nodes whose state changed since last time."""
+        cache = self._node_json
+        texts = []
+        for node in memory:
+            state = node.to_state()
+            cached = cache.get(node.name)
+            if cached is None or cached[0] != state:
+                cached = (state, json.dumps(state, separators=_SEPARATORS))
+                cache[node.name] = cached
+            texts.append(cached[1])
+        return '{"nodes":[' + ",".join(texts) + "]}"
 
     def _slot_header(self, n_params: int) -> bytes:
         if self._header is None or self._header[0] != n_params:
@@ -247,14 +265,17 @@ class CheckpointWriter:
                 "has_points": [store.has_points(c) for c in range(n)],
                 "has_antipoints": [store.has_antipoints(c) for c in range(n)],
                 "points_file": self._points_file, "points_count": points_count, "sizes": sizes},
-            "graph": agent.memory.state_dict(),
+            "graph": _GRAPH_PLACEHOLDER,
             "rng": rng.bit_generator.state,
             "world": world.get_state(),
             "loop": {"agent": agent.state_dict(), **extra},
         }
         name = f"{MANIFEST_PREFIX}{generation:08d}.json"
         with (self.folder / name).open("w") as handle:
-            handle.write(json.dumps(manifest, separators=(",", ":")))
+            head, _, tail = json.dumps(manifest, separators=_SEPARATORS).partition(f'"{_GRAPH_PLACEHOLDER}"')
+            handle.write(head)
+            handle.write(self._graph_json(agent.memory))
+            handle.write(tail)
             if self.config.fsync:
                 handle.flush()
                 os.fsync(handle.fileno())
