@@ -24,7 +24,13 @@ import numpy as np
 
 from architecture.agent import Agent, StepResult
 from architecture.bootstrap import build_memory
-from architecture.checkpoint import CheckpointWriter, load_memory_into, read_loop, restore_world_and_rng
+from architecture.checkpoint import (
+    CheckpointConfig,
+    CheckpointWriter,
+    load_memory_into,
+    read_loop,
+    restore_world_and_rng,
+)
 from architecture.classifier import ClassifierConfig
 from architecture.config import ConditionConfig, builtin_condition
 from architecture.drives import Drive
@@ -68,6 +74,7 @@ class RunConfig:
         stop_after_iterations: checkpoint and stop once this many iterations are done in total (tests of resume).
         checkpoint_every_trials: checkpoint every this many trial ends (1 = every trial end).
         memory_from: a ``memory/`` folder whose graph and classes the run starts from (a new world, fresh counters).
+        checkpoint_fsync: flush checkpoints to disk (survive a power loss, not just a killed process; slower).
     """
 
     condition: ConditionConfig = field(default_factory=lambda: builtin_condition("full"))
@@ -82,6 +89,7 @@ class RunConfig:
     stop_after_iterations: int | None = None
     checkpoint_every_trials: int = 1
     memory_from: str = ""
+    checkpoint_fsync: bool = False
 
     def __post_init__(self) -> None:
         check = Validator(ArchitectureConfigError)
@@ -90,6 +98,7 @@ class RunConfig:
         for name in ("max_iterations", "stop_after_iterations"):
             check.integer(f"run.{name}", getattr(self, name), 0, none_allowed=True)
         check.integer("run.checkpoint_every_trials", self.checkpoint_every_trials, 1)
+        check.flag("run.checkpoint_fsync", self.checkpoint_fsync)
 
     @property
     def run_dir(self) -> Path:
@@ -102,7 +111,8 @@ class RunConfig:
                 "max_iterations": self.max_iterations, "world": self.world, "world_config": self.world_config,
                 "architecture": self.condition.to_dict(), "classifier": self.classifier.to_dict(),
                 "perceptual_class": dataclasses.asdict(self.perceptual_class),
-                "checkpoint_every_trials": self.checkpoint_every_trials, "memory_from": self.memory_from}
+                "checkpoint_every_trials": self.checkpoint_every_trials, "memory_from": self.memory_from,
+                "checkpoint_fsync": self.checkpoint_fsync}
 
     @staticmethod
     def from_dict(data: dict[str, Any], **overrides: Any) -> RunConfig:
@@ -114,7 +124,7 @@ class RunConfig:
             classifier=ClassifierConfig.from_dict(data["classifier"]),
             perceptual_class=PerceptualClassConfig(**data["perceptual_class"]),
             checkpoint_every_trials=int(data.get("checkpoint_every_trials", 1)),
-            memory_from=data.get("memory_from", ""))
+            memory_from=data.get("memory_from", ""), checkpoint_fsync=bool(data.get("checkpoint_fsync", False)))
         values.update(overrides)
         return RunConfig(**values)
 
@@ -316,7 +326,8 @@ def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = 
         load_memory_into(agent, Path(config.memory_from), with_loop=False)
     agent.start(world)
     files = _RunFiles(run_dir, None)
-    writer = CheckpointWriter(run_dir / MEMORY_DIR, resume=False)
+    writer = CheckpointWriter(run_dir / MEMORY_DIR, resume=False,
+                              config=CheckpointConfig(fsync=config.checkpoint_fsync))
     return _loop(config, agent, world, rng, files, writer, observers, progress)
 
 
@@ -358,7 +369,7 @@ def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserve
     load_memory_into(agent, memory, with_loop=True)
     restore_world_and_rng(memory, world, rng)
     files = _RunFiles(folder, read_loop(memory)["rows"])
-    writer = CheckpointWriter(memory, resume=True)
+    writer = CheckpointWriter(memory, resume=True, config=CheckpointConfig(fsync=config.checkpoint_fsync))
     return _loop(config, agent, world, rng, files, writer, observers, progress)
 
 
