@@ -40,9 +40,11 @@ import numpy as np
 
 from architecture.agent import Agent
 from architecture.classifier import ClassifierConfig
+from architecture.errors import ArchitectureError
 from architecture.memory import LongTermMemory
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
-from architecture.run_files import CHECKPOINT_FILE, LOOP_FILE, has_checkpoint  # noqa: F401  (re-exported)
+from architecture.run_files import CHECKPOINT_FILE, LOOP_FILE
+from architecture.run_files import has_checkpoint as has_checkpoint  # re-exported for readers of memory folders
 from architecture.world_api import WorldLike
 
 LOGGER = logging.getLogger("emdb.checkpoint")
@@ -69,7 +71,7 @@ def sample_dtype(dim: int) -> np.dtype[Any]:
     return np.dtype([("cid", "<i4"), ("positive", "u1"), ("x", "<f8", (dim,))])
 
 
-class CheckpointError(RuntimeError):
+class CheckpointError(ArchitectureError, RuntimeError):
     """A memory folder is missing, of an unknown format, or inconsistent (names the file and what is wrong)."""
 
 

@@ -450,7 +450,7 @@ class ClassifierBank:
         """The epochs of :meth:`train` on pre-shuffled ``(epochs, N, ...)`` inputs, labels and loss coefficients.
 
         The same float32 values as :meth:`_gradient` + :meth:`_adam_step` per mini-batch (bit for bit, checked
-        in ``tests/test_arch_speed_kernels.py``), with less work per step:
+        in ``tests/architecture/test_speed_kernels.py``), with less work per step:
 
         * every buffer, view and constant is prepared once per call;
         * each layer's input carries a column of ones and its kernel the bias as one more row (they are

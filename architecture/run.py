@@ -40,12 +40,12 @@ from architecture.goals import Goal
 from architecture.nodes import CNode, PNode, Policy
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
 from architecture.run_files import (
+    CHECKPOINT_FILE,
     CONFIG_FILE,
     DONE_FILE,
     EVENTS_FILE,
     ITERATIONS_FILE,
     ITERATIONS_HEADER,
-    CHECKPOINT_FILE,
     MEMORY_DIR,
     MEMORY_SNAPSHOT_FILE,
     TRIALS_FILE,

@@ -3,6 +3,7 @@ incremental format writes only what changed; old-format memory folders are still
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import signal
 import subprocess
@@ -16,6 +17,7 @@ import torch
 from architecture.checkpoint import (
     BANK_DIR,
     MANIFEST_FILE,
+    CheckpointError,
     CheckpointWriter,
     export_memory,
     has_checkpoint,
@@ -23,10 +25,8 @@ from architecture.checkpoint import (
 )
 from architecture.classifier import PerceptualMLP
 from architecture.run import resume, run, run_rng
-from twin.worlds import make_world
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-from checkpoint_kill_script import SEED, SHORT, short_config  # noqa: E402
+from tests.architecture.checkpoint_kill_script import SEED, SHORT, short_config
+from twin.env.factory import make_world
 
 SCRIPT = Path(__file__).resolve().parent / "checkpoint_kill_script.py"
 RUN_FILES = ("trials.csv", "iterations.csv", "events.jsonl")
@@ -49,7 +49,7 @@ def _killed(run_dir: Path, mode: str, phase: str, nth: int) -> None:
 
 def _finish(run_dir: Path) -> None:
     rng = run_rng(SEED)
-    assert resume(run_dir, make_world("discrete", SHORT, rng), rng=rng, progress=False).done
+    assert resume(run_dir, make_world("discrete", SHORT, rng), rng=rng).done
 
 
 def _referenced(memory: Path) -> set[str]:
@@ -98,9 +98,8 @@ def test_export_gives_torch_modules_and_an_old_format_folder_that_resumes(tmp_pa
     # stop a run half way, export its memory in the old format and resume from that folder
     split = tmp_path / "split"
     rng = run_rng(SEED)
-    config = short_config(split)
-    stopped = run(type(config)(**{**config.__dict__, "stop_after_iterations": 150}),
-                  make_world("discrete", SHORT, rng), rng=rng)
+    config = dataclasses.replace(short_config(split), stop_after_iterations=150)
+    stopped = run(config, make_world("discrete", SHORT, rng), rng=rng)
     assert stopped.interrupted
     exported = tmp_path / "exported"
     written = export_memory(split / "memory", exported)
@@ -131,5 +130,5 @@ def test_export_gives_torch_modules_and_an_old_format_folder_that_resumes(tmp_pa
 
 
 def test_export_refuses_its_own_folder(whole: Path) -> None:
-    with pytest.raises(Exception, match="memory folder itself"):
+    with pytest.raises(CheckpointError, match="memory folder itself"):
         export_memory(whole / "memory", whole / "memory")
