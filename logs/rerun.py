@@ -12,12 +12,14 @@ whose start percept differs from the recorded one, and every policy whose succes
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from architecture.world_api import WorldLike
 from logs import topics
 from logs.bagmeta import BagError
 from logs.errors import check_int, check_number
@@ -145,15 +147,18 @@ def _error(a: Any, b: Any) -> float:
     return float(np.max(np.abs(np.asarray(a, dtype=float) - np.asarray(b, dtype=float))))
 
 
-def rerun_on_world(config: RerunConfig) -> RerunReport:
-    """Re-executes the recorded policies on a fresh ``config.world`` seeded with the recorded seed.
+#: Builds a world from its name, its config and the run's generator (``twin.env.factory.make_world``, handed in by
+#: the CLI: ``logs`` does not import the world factory's layer).
+WorldFactory = Callable[[str, Any, np.random.Generator], WorldLike]
+
+
+def rerun_on_world(config: RerunConfig, make_world: WorldFactory) -> RerunReport:
+    """Re-executes the recorded policies on a fresh ``config.world`` (built by ``make_world``) seeded as recorded.
 
     Raises:
         BagError: the bag cannot be read or records no policies.
-        ConfigError: the world name is unknown.
+        TwinError: ``make_world`` does not know the world name.
     """
-    from twin.env.factory import make_world
-
     info = open_bag(config.bag)
     meta = info.metadata
     steps, trial_ends = _recorded_steps(config.bag)

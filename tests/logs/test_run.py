@@ -77,7 +77,7 @@ def _scripted_bag(path: Path, seed: int, flip_success_at: int | None = None) -> 
 
 def test_rerun_on_the_recorded_world_reproduces_an_agent_free_recording(tmp_path: Path) -> None:
     iterations = _scripted_bag(tmp_path / "bag", seed=5)
-    report = rerun_on_world(RerunConfig(tmp_path / "bag", world="discrete"))
+    report = rerun_on_world(RerunConfig(tmp_path / "bag", world="discrete"), make_world)
     assert (report.iterations, report.executed) == (iterations, iterations)
     assert report.differences == () and report.diverged_trials == ()
     assert "0 iterations differ" in report.describe()
@@ -85,10 +85,10 @@ def test_rerun_on_the_recorded_world_reproduces_an_agent_free_recording(tmp_path
 
 def test_rerun_reports_the_iteration_whose_outcome_differs(tmp_path: Path) -> None:
     _scripted_bag(tmp_path / "bag", seed=5, flip_success_at=8)
-    report = rerun_on_world(RerunConfig(tmp_path / "bag", world="discrete"))
+    report = rerun_on_world(RerunConfig(tmp_path / "bag", world="discrete"), make_world)
     assert [(d.iteration, d.recorded_success != d.replayed_success, d.percept_error) for d in report.differences] \
         == [(8, True, 0.0)]
-    other_seed = rerun_on_world(RerunConfig(tmp_path / "bag", world="discrete", max_iterations=6))
+    other_seed = rerun_on_world(RerunConfig(tmp_path / "bag", world="discrete", max_iterations=6), make_world)
     assert other_seed.iterations == 6
 
 

@@ -26,8 +26,9 @@ def _plot(args: argparse.Namespace) -> int:
 def _replay(args: argparse.Namespace) -> int:
     if args.on is not None:
         from logs.rerun import RerunConfig, rerun_on_world
+        from twin.env.factory import make_world
 
-        report = rerun_on_world(RerunConfig(bag=Path(args.bag), world=args.on))
+        report = rerun_on_world(RerunConfig(bag=Path(args.bag), world=args.on), make_world)
         print(report.describe())
         return 0
     from logs.replay import ReplayConfig, replay_bag
