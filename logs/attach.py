@@ -1,4 +1,4 @@
-"""Wiring a :class:`~logs.recorder.BagRecorder` to a run: as observer, and to the twin's physics frames."""
+"""Wiring a :class:`~logs.recorder.BagRecorder` to a run: as observer, and to the twin's physics frames and camera."""
 
 from __future__ import annotations
 
@@ -6,6 +6,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
+from logs.markers import SceneModel
 from logs.recorder import BagRecorder, RecorderConfig
 
 
@@ -16,12 +17,54 @@ class FrameSource(Protocol):
     def add_frame_listener(self, listener: Callable[[Any], None], rate_hz: float) -> None: ...
 
 
-def attach_to_twin(recorder: BagRecorder, world: FrameSource) -> None:
-    """Records ``world``'s frames at ``recorder.config.joint_rate_hz`` on the simulated clock, with the robot's URDF."""
+@runtime_checkable
+class CameraSource(Protocol):
+    """A world with a head camera (``twin.sim.embodied.EmbodiedWorld``)."""
+
+    def add_camera_listener(self, listener: Callable[[Any], None], rate_hz: float) -> None: ...
+
+
+@runtime_checkable
+class TwinSource(Protocol):
+    """A world with the twin's configuration (its layout gives the fixtures' models)."""
+
+    twin_config: Any
+
+
+def twin_scene_model(world: TwinSource) -> SceneModel:
+    """Returns the marker model of the twin's scene: its fixtures' and fruits' URDF texts and state colours."""
+    from twin.sim.driver import LIGHT_ON_RGBA  # imports pybullet; only twin runs need it
+    from twin.sim.scene import ACCEPT_RGBA, REJECT_RGBA, fixture_urdf_texts, fruit_urdf_text
+    from twin.world.task import SCALE_INVALID, SCALE_VALID
+
+    def rgba(text: str) -> tuple[float, float, float, float]:
+        r, g, b, a = (float(v) for v in text.split())
+        return r, g, b, a
+
+    on = LIGHT_ON_RGBA
+    return SceneModel(fixture_urdfs=fixture_urdf_texts(world.twin_config.layout), fruit_urdf=fruit_urdf_text,
+                      scale_rgba={SCALE_VALID: rgba(ACCEPT_RGBA), SCALE_INVALID: rgba(REJECT_RGBA)},
+                      light_on_rgba=(on[0], on[1], on[2], on[3]))
+
+
+def attach_to_twin(recorder: BagRecorder, world: FrameSource,
+                   on_frame: Callable[[Any], None] | None = None, camera: bool = True) -> None:
+    """Records ``world``'s frames at ``recorder.config.joint_rate_hz`` on the simulated clock, with the robot's URDF,
+    the scene markers and (when ``recorder.config.camera_rate_hz`` > 0 and the world has one) the head camera.
+
+    Args:
+        recorder: the recorder.
+        world: the twin.
+        on_frame: the frame listener to register (default ``recorder.on_frame``; benchmarks pass a timed wrapper).
+        camera: register the head camera (benchmarks register their own, timed one).
+    """
     from twin.sim.scene import robot_description  # imports pybullet; only twin runs need it
 
-    recorder.use_simulated_clock(robot_description())
-    world.add_frame_listener(recorder.on_frame, recorder.config.joint_rate_hz)
+    scene = twin_scene_model(world) if isinstance(world, TwinSource) else None
+    recorder.use_simulated_clock(robot_description(), scene)
+    world.add_frame_listener(on_frame or recorder.on_frame, recorder.config.joint_rate_hz)
+    if camera and recorder.config.camera_rate_hz > 0 and isinstance(world, CameraSource):
+        world.add_camera_listener(recorder.on_image, recorder.config.camera_rate_hz)
 
 
 def recorder_for(path: Path | str, world: object, config: RecorderConfig | None = None) -> BagRecorder:

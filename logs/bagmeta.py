@@ -1,4 +1,8 @@
-"""The run metadata an e-MDB bag carries in every segment's ``metadata.yaml`` (rosbag2 v9 ``custom_data``).
+"""The run metadata an e-MDB bag carries in every segment: ``metadata.yaml`` ``custom_data`` and ``/emdb/run_metadata``.
+
+The latched ``/emdb/run_metadata`` topic (a ``std_msgs/String`` holding the same map as JSON) survives conversions
+that drop ``custom_data`` (``rosbags-convert`` to ROS 1 and back, to sqlite3); readers use it when ``custom_data``
+has no e-MDB keys.
 
 rosbag2 ``custom_data`` is a flat string-to-string map, so structured values are stored as JSON text under keys
 prefixed ``emdb.``. The ``emdb.format`` key marks a bag as written by this package; a bag without it is foreign.
@@ -16,7 +20,7 @@ import numpy as np
 from logs.errors import LogsError
 
 #: Value of ``emdb.format``: the layout version of the bag.
-BAG_FORMAT: Final[str] = "emdb-bag-1"
+BAG_FORMAT: Final[str] = "emdb-bag-2"
 #: Clock of a twin run: message stamps are the physics simulation time.
 CLOCK_SIMULATED: Final[str] = "simulated"
 #: Clock of a discrete-world run: iteration ``k`` is stamped ``k * iteration_period_s``.
@@ -88,6 +92,25 @@ class RunMetadata:
             "emdb.segment": str(self.segment),
         }
 
+    def to_json(self) -> str:
+        """Returns :meth:`to_custom_data` as one JSON object (the ``/emdb/run_metadata`` message)."""
+        return json.dumps(self.to_custom_data(), sort_keys=True)
+
+    @classmethod
+    def from_json(cls, text: str, source: Path) -> RunMetadata:
+        """Parses the text of a ``/emdb/run_metadata`` message.
+
+        Raises:
+            BagError: the text is not a JSON object of strings, or :meth:`from_custom_data` rejects it.
+        """
+        try:
+            data = json.loads(text)
+        except ValueError as err:
+            raise BagError(f"{source}: /emdb/run_metadata is not JSON: {err}") from err
+        if not isinstance(data, dict) or not all(isinstance(v, str) for v in data.values()):
+            raise BagError(f"{source}: /emdb/run_metadata is not a JSON object of strings")
+        return cls.from_custom_data(data, source)
+
     @classmethod
     def from_custom_data(cls, data: dict[str, str] | None, source: Path) -> RunMetadata:
         """Parses the map written by :meth:`to_custom_data`.
@@ -100,7 +123,8 @@ class RunMetadata:
             BagError: ``emdb.format`` is missing (a foreign bag), unknown, or a value does not parse.
         """
         if not data or "emdb.format" not in data:
-            raise BagError(f"{source}: not an e-MDB bag (metadata.yaml custom_data has no 'emdb.format' key)")
+            raise BagError(f"{source}: not an e-MDB bag (metadata.yaml custom_data has no 'emdb.format' key and there "
+                           "is no /emdb/run_metadata topic)")
         if data["emdb.format"] != BAG_FORMAT:
             raise BagError(f"{source}: bag format {data['emdb.format']!r} is not supported (expected "
                            f"{BAG_FORMAT!r})")

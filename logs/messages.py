@@ -13,9 +13,14 @@ import numpy as np
 import numpy.typing as npt
 
 from logs.types import (
+    CAMERA_INFO,
+    CLOCK,
+    COMPRESSED_IMAGE,
     EXECUTED_POLICY,
     JOINT_STATE,
+    LOG,
     MEMORY_EVENT,
+    NAMED_VALUE,
     NAMED_VALUES,
     PERCEPT,
     STRING,
@@ -23,6 +28,7 @@ from logs.types import (
     TRIAL_END,
     bag_typestore,
 )
+from twin.sim.tftree import Transform
 
 if TYPE_CHECKING:
     from architecture.events import IterationRecord, MemoryEvent, TrialRecord
@@ -39,13 +45,23 @@ _Vector3 = _TYPES["geometry_msgs/msg/Vector3"]
 _Quaternion = _TYPES["geometry_msgs/msg/Quaternion"]
 _Percept = _TYPES[PERCEPT]
 _ExecutedPolicy = _TYPES[EXECUTED_POLICY]
+_NamedValue = _TYPES[NAMED_VALUE]
 _NamedValues = _TYPES[NAMED_VALUES]
+_Clock = _TYPES[CLOCK]
+_Log = _TYPES[LOG]
+_CompressedImage = _TYPES[COMPRESSED_IMAGE]
+_CameraInfo = _TYPES[CAMERA_INFO]
+_RegionOfInterest = _TYPES["sensor_msgs/msg/RegionOfInterest"]
 _MemoryEvent = _TYPES[MEMORY_EVENT]
 _TrialEnd = _TYPES[TRIAL_END]
 
 _EMPTY = np.zeros(0, dtype=np.float64)
 #: Frame id of every pose in ``/tf`` (the contract's ``SceneFrame.poses`` are in frame ``world``).
 WORLD_FRAME = "world"
+#: ``rcl_interfaces/Log`` level of the run log lines (INFO).
+LOG_INFO = 20
+#: Logger name of the run log lines on ``/rosout``.
+LOG_NAME = "emdb"
 
 
 class FrameLike(Protocol):
@@ -62,6 +78,21 @@ class FrameLike(Protocol):
 
     @property
     def poses(self) -> Mapping[str, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]]: ...
+
+    @property
+    def joint_velocities(self) -> npt.NDArray[np.float64]: ...
+
+    @property
+    def joint_efforts(self) -> npt.NDArray[np.float64]: ...
+
+    @property
+    def fruits(self) -> Mapping[str, tuple[int, Any]]: ...
+
+    @property
+    def button_light(self) -> bool: ...
+
+    @property
+    def scale_state(self) -> int: ...
 
 
 def seconds_to_ns(time_s: float) -> int:
@@ -98,10 +129,29 @@ def policy_msg(record: IterationRecord, stamp_ns: int) -> Any:
                            policy=record.policy, success=bool(record.success), reason=record.reason)
 
 
-def named_values_msg(iteration: int, trial: int, values: Mapping[str, float], stamp_ns: int) -> Any:
-    """Returns a ``NamedValues`` message with the items of ``values`` in their mapping order."""
-    return _NamedValues(header=header(stamp_ns), iteration=iteration, trial=trial, names=list(values),
-                        values=_floats(list(values.values())) if values else _EMPTY.copy())
+def named_values_msg(iteration: int, trial: int, values: Mapping[str, float], stamp_ns: int,
+                     order: list[str] | None = None) -> Any:
+    """Returns a ``NamedValues`` message of ``values`` as {name, value} entries.
+
+    Args:
+        iteration: global iteration.
+        trial: trial of the iteration.
+        values: the scalars by name.
+        stamp_ns: stamp.
+        order: the topic's stable name order; names of ``values`` not in it are appended to it (in place), and
+            names in it without a value get NaN. None: the order of ``values``.
+    """
+    names = list(values) if order is None else order
+    if order is not None:
+        order.extend(name for name in values if name not in set(order))
+    entries = [_NamedValue(name=name, value=float(values[name]) if name in values else float("nan"))
+               for name in names]
+    return _NamedValues(header=header(stamp_ns), iteration=iteration, trial=trial, values=entries)
+
+
+def named_values_dict(msg: Any) -> dict[str, float]:
+    """Returns the {name: value} entries of a ``NamedValues`` message, without the NaN (absent) ones."""
+    return {entry.name: float(entry.value) for entry in msg.values if not np.isnan(entry.value)}
 
 
 def memory_event_msg(event: MemoryEvent, stamp_ns: int) -> Any:
@@ -118,20 +168,84 @@ def trial_end_msg(record: TrialRecord, stamp_ns: int) -> Any:
 
 
 def joint_state_msg(frame: FrameLike, stamp_ns: int) -> Any:
-    """Returns the ``sensor_msgs/JointState`` of a frame (positions only; velocity and effort left empty)."""
+    """Returns the ``sensor_msgs/JointState`` of a frame: positions, and velocities and efforts when the frame
+    has one per joint (else those arrays are empty, as JointState allows)."""
+    count = len(frame.joint_names)
+    velocity = _floats(frame.joint_velocities)
+    effort = _floats(frame.joint_efforts)
     return _JointState(header=header(stamp_ns), name=list(frame.joint_names),
-                       position=_floats(frame.joint_positions), velocity=_EMPTY, effort=_EMPTY)
+                       position=_floats(frame.joint_positions),
+                       velocity=velocity if velocity.size == count else _EMPTY,
+                       effort=effort if effort.size == count else _EMPTY)
 
 
-def tf_msg(frame: FrameLike, stamp_ns: int) -> Any:
-    """Returns the ``tf2_msgs/TFMessage`` of a frame: one transform ``world -> <name>`` per pose."""
-    stamp = header(stamp_ns, WORLD_FRAME)
-    transforms = []
-    for name, (position, quat_xyzw) in frame.poses.items():
-        transforms.append(_TransformStamped(
-            header=stamp, child_frame_id=name,
-            transform=_Transform(
-                translation=_Vector3(x=float(position[0]), y=float(position[1]), z=float(position[2])),
-                rotation=_Quaternion(x=float(quat_xyzw[0]), y=float(quat_xyzw[1]), z=float(quat_xyzw[2]),
-                                     w=float(quat_xyzw[3])))))
-    return _TFMessage(transforms=transforms)
+def transform_stamped(stamp_ns: int, parent: str, child: str, position: Any, quat_xyzw: Any) -> Any:
+    """Returns a ``geometry_msgs/TransformStamped`` parent -> child."""
+    return _TransformStamped(
+        header=header(stamp_ns, parent), child_frame_id=child,
+        transform=_Transform(
+            translation=_Vector3(x=float(position[0]), y=float(position[1]), z=float(position[2])),
+            rotation=_Quaternion(x=float(quat_xyzw[0]), y=float(quat_xyzw[1]), z=float(quat_xyzw[2]),
+                                 w=float(quat_xyzw[3]))))
+
+
+def tf_message(stamp_ns: int, transforms: list[Transform]) -> Any:
+    """Returns the ``tf2_msgs/TFMessage`` of parent -> child transforms."""
+    return _TFMessage(transforms=[transform_stamped(stamp_ns, t.parent, t.child, t.translation, t.rotation_xyzw)
+                                  for t in transforms])
+
+
+def world_transforms(frame: FrameLike, names: list[str]) -> list[Transform]:
+    """Returns ``world -> name`` of every name of ``names`` that ``frame.poses`` holds."""
+    return [Transform(WORLD_FRAME, name, np.asarray(frame.poses[name][0]), np.asarray(frame.poses[name][1]))
+            for name in names if name in frame.poses]
+
+
+def clock_msg(stamp_ns: int) -> Any:
+    """Returns the ``rosgraph_msgs/Clock`` of simulated time ``stamp_ns``."""
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return _Clock(clock=_Time(sec=sec, nanosec=nanosec))
+
+
+def log_msg(stamp_ns: int, text: str, function: str) -> Any:
+    """Returns an INFO ``rcl_interfaces/Log`` line of logger ``emdb`` (``function`` names what produced it)."""
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    return _Log(stamp=_Time(sec=sec, nanosec=nanosec), level=LOG_INFO, name=LOG_NAME, msg=text, file="",
+                function=function, line=0)
+
+
+def iteration_line(record: IterationRecord) -> str:
+    """Returns the log line of one iteration."""
+    outcome = "ok" if record.success else f"failed{': ' + record.reason if record.reason else ''}"
+    return (f"iteration {record.iteration} (trial {record.trial}, #{record.iteration_in_trial}, stage "
+            f"{record.stage}): {record.policy} {outcome}")
+
+
+def memory_event_line(event: MemoryEvent) -> str:
+    """Returns the log line of one memory event."""
+    target = f" -> {event.target}" if event.target else ""
+    origin = f" ({event.origin})" if event.origin else ""
+    return f"memory: {event.kind} {event.node_type} {event.node}{target}{origin}"
+
+
+def trial_end_line(record: TrialRecord) -> str:
+    """Returns the log line of one trial end."""
+    outcome = "reached its goal" if record.finished else "was cut off"
+    return f"trial {record.trial} {outcome} after {record.iterations} iterations (iteration {record.iteration})"
+
+
+def compressed_image_msg(stamp_ns: int, frame_id: str, jpeg: bytes) -> Any:
+    """Returns a ``sensor_msgs/CompressedImage`` holding JPEG bytes."""
+    return _CompressedImage(header=header(stamp_ns, frame_id), format="jpeg",
+                            data=np.frombuffer(jpeg, dtype=np.uint8).copy())
+
+
+def camera_info_msg(stamp_ns: int, frame_id: str, width_px: int, height_px: int, fx: float, fy: float,
+                    cx: float, cy: float) -> Any:
+    """Returns the ``sensor_msgs/CameraInfo`` of an undistorted pinhole camera."""
+    return _CameraInfo(
+        header=header(stamp_ns, frame_id), height=height_px, width=width_px, distortion_model="plumb_bob",
+        d=np.zeros(5), k=np.array([fx, 0.0, cx, 0.0, fy, cy, 0.0, 0.0, 1.0]),
+        r=np.array([1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]),
+        p=np.array([fx, 0.0, cx, 0.0, 0.0, fy, cy, 0.0, 0.0, 0.0, 1.0, 0.0]), binning_x=0, binning_y=0,
+        roi=_RegionOfInterest(x_offset=0, y_offset=0, height=0, width=0, do_rectify=False))

@@ -12,6 +12,7 @@ import matplotlib.pyplot as plt  # noqa: E402
 
 from logs import topics  # noqa: E402
 from logs.bagmeta import BagError  # noqa: E402
+from logs.messages import named_values_dict
 from logs.reader import BagInfo, iter_messages, open_bag  # noqa: E402
 
 #: Traces beyond this many per panel are drawn but left out of the legend.
@@ -60,7 +61,7 @@ def read_series(info: BagInfo) -> BagSeries:
             series.trial_iterations.append((message.msg.trial, message.msg.iterations))
             continue
         traces = series.activations[panel_of[message.topic]]
-        for name, value in zip(message.msg.names, message.msg.values.tolist(), strict=True):
+        for name, value in named_values_dict(message.msg).items():
             its, values = traces.setdefault(name, ([], []))
             its.append(message.msg.iteration)
             values.append(value)

@@ -1,7 +1,8 @@
 """Reading e-MDB bags: every closed segment of a bag folder, its topics, counts, duration and run metadata.
 
 A bag folder is either a segmented bag written by :class:`logs.recorder.BagRecorder` (``segment_NNNN/`` folders)
-or a single rosbag2 folder (one segment on its own). A segment folder without ``metadata.yaml`` was still open when
+or a single rosbag2 folder (one segment on its own). The run metadata comes from ``metadata.yaml`` ``custom_data``
+or, when a conversion dropped that, from the ``/emdb/run_metadata`` topic. A segment folder without ``metadata.yaml`` was still open when
 its process died; it is listed in :attr:`BagInfo.incomplete` and not read. Everything else that is wrong (a missing
 path, a truncated or corrupt storage file, a foreign bag without e-MDB metadata, counts that disagree with the
 metadata) raises :class:`BagError` naming the file and the problem.
@@ -21,6 +22,7 @@ from ruamel.yaml.error import YAMLError
 
 from logs.bagmeta import BagError, RunMetadata
 from logs.recorder import SEGMENT_PREFIX
+from logs.topics import RUN_METADATA
 
 #: What rosbags and the storage libraries under it (sqlite3, zstd, struct parsing) raise on unreadable files:
 #: a corrupt file can fail anywhere inside them, so every ordinary exception counts as "unreadable".
@@ -173,15 +175,40 @@ def _custom_data(folder: Path) -> dict[str, str] | None:
     return data
 
 
-def read_segment_info(folder: Path) -> SegmentInfo:
-    """Returns what the ``metadata.yaml`` and storage summary of one closed segment say.
+#: World name of the placeholder metadata of a foreign bag (one this package did not write).
+FOREIGN_WORLD = "foreign"
+
+
+def _topic_metadata(reader: AnyReader, folder: Path, foreign: bool) -> RunMetadata:
+    """Returns the run metadata of the segment's first ``/emdb/run_metadata`` message.
 
     Raises:
-        BagError: the storage cannot be opened (missing, truncated, corrupt) or the bag is not an e-MDB bag.
+        BagError: the segment has neither e-MDB ``custom_data`` nor that topic (a foreign bag), unless ``foreign``.
     """
-    metadata = RunMetadata.from_custom_data(_custom_data(folder), folder)
+    conns = [c for c in reader.connections if c.topic == RUN_METADATA]
+    for conn, _, raw in reader.messages(connections=conns) if conns else ():
+        return RunMetadata.from_json(reader.deserialize(raw, conn.msgtype).data, folder)
+    if foreign:
+        return RunMetadata(condition="", seed=0, world=FOREIGN_WORLD)
+    return RunMetadata.from_custom_data(None, folder)
+
+
+def read_segment_info(folder: Path, foreign: bool = False) -> SegmentInfo:
+    """Returns what the ``metadata.yaml`` and storage summary of one closed segment say.
+
+    Args:
+        folder: the segment folder.
+        foreign: accept a bag without e-MDB run metadata (it gets a placeholder of world ``foreign``).
+
+    Raises:
+        BagError: the storage cannot be opened (missing, truncated, corrupt) or the bag is not an e-MDB bag (and
+            ``foreign`` is False).
+    """
+    custom = _custom_data(folder)
     reader = _open_reader(folder)
     try:
+        metadata = (RunMetadata.from_custom_data(custom, folder) if custom and "emdb.format" in custom
+                    else _topic_metadata(reader, folder, foreign))
         topic_infos = {name: TopicInfo(name, info.msgtype or "", info.msgcount)
                        for name, info in reader.topics.items()}
         count = reader.message_count
@@ -193,15 +220,20 @@ def read_segment_info(folder: Path) -> SegmentInfo:
     return SegmentInfo(folder, storage, metadata, topic_infos, count, start_ns, end_ns)
 
 
-def open_bag(path: Path | str) -> BagInfo:
-    """Returns the segments, topics, counts and metadata of the bag at ``path`` (reads no message bodies).
+def open_bag(path: Path | str, foreign: bool = False) -> BagInfo:
+    """Returns the segments, topics, counts and metadata of the bag at ``path`` (reads no message bodies, except
+    the ``/emdb/run_metadata`` message when ``custom_data`` lacks the run metadata).
+
+    Args:
+        path: the bag folder.
+        foreign: also accept bags this package did not write (placeholder metadata of world ``foreign``).
 
     Raises:
-        BagError: no such folder, no closed segment, or a segment is unreadable or foreign.
+        BagError: no such folder, no closed segment, or a segment is unreadable (or foreign, unless ``foreign``).
     """
     folder = Path(path)
     complete, incomplete = _segment_folders(folder)
-    segments = tuple(read_segment_info(p) for p in complete)
+    segments = tuple(read_segment_info(p, foreign) for p in complete)
     return BagInfo(folder, segments, tuple(incomplete))
 
 

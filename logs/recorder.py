@@ -1,10 +1,16 @@
 """The bag recorder: an observer of runs (and of the twin's physics frames) that writes a segmented ROS 2 bag.
 
-Layout: ``<bag>/segment_0000/``, ``<bag>/segment_0001/``, ... each a complete rosbag2 (version 9) folder with its own
-``metadata.yaml`` (run metadata in ``custom_data``, see :mod:`logs.bagmeta`), so every closed segment reads back on its
-own. A new segment starts after every ``segment_trials`` trials or ``segment_seconds`` of bag time, whichever comes
-first; a process killed mid-run loses only the open segment (rosbags writes ``metadata.yaml`` and the MCAP summary on
-close). Each segment repeats ``/robot_description`` once at its start so it is self-contained in ROS 2 viewers.
+Layout: ``<bag>/segment_0000/``, ``<bag>/segment_0001/``, ... each a complete rosbag2 folder (metadata version 8 by
+default, which ROS 2 Humble and later read; 9 on request) with its own ``metadata.yaml`` (run metadata in
+``custom_data`` and on the latched ``/emdb/run_metadata`` topic, see :mod:`logs.bagmeta`), so every closed segment
+reads back on its own. A new segment starts after every ``segment_trials`` trials or ``segment_seconds`` of bag time,
+whichever comes first; a process killed mid-run loses only the open segment (rosbags writes ``metadata.yaml`` and the
+MCAP summary on close). Each segment starts with ``/robot_description``, ``/tf_static`` and the run metadata
+(offered transient local, depth 1) and a full ``/scene/markers`` array, so it is self-contained in ROS 2 viewers.
+
+TF (as ``robot_state_publisher`` would publish it from the URDF on ``/robot_description``): ``world ->
+base_footprint``, every moving joint parent -> child, fruits and the scale on ``/tf``; every fixed joint and the
+fixtures that never move (table, baskets, button) on ``/tf_static``. See docs/viewing.md.
 
 Clock: on the twin, stamps are the physics simulation time of the latest frame (cognitive messages carry the time of
 the last frame before them); on the discrete world, iteration ``k`` is stamped ``k * iteration_period_s`` (1 s by
@@ -23,24 +29,42 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final
 
+from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
 from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, Writer
 from rosbags.rosbag2.errors import WriterError
 
 from logs import messages, topics
 from logs.bagmeta import CLOCK_SIMULATED, CLOCK_SYNTHETIC, BagError, RunMetadata
 from logs.errors import LogsConfigError, check_flag, check_int, check_number
+from logs.markers import SceneMarkers, SceneModel
 from logs.messages import FrameLike
 from logs.types import bag_typestore
+from twin.sim.tftree import TfTree
 
 if TYPE_CHECKING:
     from rosbags.interfaces import Connection
 
     from architecture.events import IterationRecord, MemoryEvent, RunStart, TrialRecord
+    from twin.sim.camera import CameraImage
 
 STORAGES: Final[dict[str, StoragePlugin]] = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
 SEGMENT_PREFIX: Final[str] = "segment_"
 #: Most physics frames held before ``on_run_start`` (older ones are dropped beyond this).
 MAX_EARLY_FRAMES: Final[int] = 10_000
+#: rosbag2 metadata versions the recorder writes: 8 (read by Humble and later) and 9 (Jazzy and later).
+BAG_VERSIONS: Final[tuple[int, ...]] = (8, 9)
+#: Fixtures that never move: published once per segment on ``/tf_static`` (the scale moves between trials).
+STATIC_FIXTURES: Final[tuple[str, ...]] = ("table", "basket_accept", "basket_reject", "button")
+_INFINITE = QosTime(sec=2147483647, nsec=4294967295)
+
+
+def offered_qos(latched: bool) -> Qos:
+    """Returns the QoS profile a topic is offered with: reliable, keep last (1 and transient local when
+    ``latched``, else 10 and volatile), automatic liveliness, no deadline or lifespan."""
+    return Qos(history=QosHistory.KEEP_LAST, depth=1 if latched else 10, reliability=QosReliability.RELIABLE,
+               durability=QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
+               deadline=_INFINITE, lifespan=_INFINITE, liveliness=QosLiveliness.AUTOMATIC,
+               liveliness_lease_duration=_INFINITE, avoid_ros_namespace_conventions=False)
 
 
 def segment_name(index: int) -> str:
@@ -58,8 +82,12 @@ class RecorderConfig:
             compression is never used: the independent MCAP readers cannot decode it.
         segment_trials: start a new segment after this many trials (0: never by trials).
         segment_seconds: start a new segment after this much bag time in seconds (0: never by time).
-        joint_rate_hz: rate of ``/joint_states`` and ``/tf`` on the twin.
+        joint_rate_hz: rate of ``/joint_states``, ``/tf`` and ``/clock`` on the twin.
         iteration_period_s: seconds per iteration of the synthetic clock of discrete-world runs.
+        bag_version: rosbag2 metadata version, 8 (Humble and later can read it) or 9 (Jazzy and later).
+        camera_rate_hz: head camera images per second of simulated time on the twin (0: no camera).
+        marker_period_s: ``/scene/markers`` is repeated in full at least this often (bag time), besides every
+            change of the scene.
     """
 
     storage: str = "mcap"
@@ -68,10 +96,18 @@ class RecorderConfig:
     segment_seconds: float = 600.0
     joint_rate_hz: float = 30.0
     iteration_period_s: float = 1.0
+    bag_version: int = 8
+    camera_rate_hz: float = 2.0
+    marker_period_s: float = 10.0
 
     def __post_init__(self) -> None:
         if self.storage not in STORAGES:
             raise LogsConfigError(f"bag.storage={self.storage!r}: allowed {', '.join(STORAGES)}")
+        if self.bag_version not in BAG_VERSIONS or isinstance(self.bag_version, bool):
+            raise LogsConfigError(f"bag.bag_version={self.bag_version!r}: allowed "
+                                  f"{', '.join(map(str, BAG_VERSIONS))}")
+        check_number("bag.camera_rate_hz", self.camera_rate_hz, 0, finite=True)
+        check_number("bag.marker_period_s", self.marker_period_s, 0, low_open=True, finite=True)
         check_flag("bag.compress", self.compress)
         check_int("bag.segment_trials", self.segment_trials, 0)
         check_number("bag.segment_seconds", self.segment_seconds, 0, finite=False)
@@ -84,20 +120,23 @@ class _Segment:
 
     def __init__(self, path: Path, config: RecorderConfig) -> None:
         self.path = path
-        self.writer = Writer(path, version=9, storage_plugin=STORAGES[config.storage])
+        self.writer = Writer(path, version=config.bag_version,  # type: ignore[arg-type]
+                             storage_plugin=STORAGES[config.storage])
         if config.storage == "mcap" and config.compress:
             self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
         self.writer.open()
         self.connections: dict[str, Connection] = {}
         self.trials = 0
         self.start_ns: int | None = None
+        self.has_static = False
 
     def write(self, topic: str, stamp_ns: int, msg: Any) -> None:
         msgtype = topics.ALL_TOPICS[topic]
         store = bag_typestore()
         conn = self.connections.get(topic)
         if conn is None:
-            conn = self.writer.add_connection(topic, msgtype, typestore=store)
+            conn = self.writer.add_connection(topic, msgtype, typestore=store,
+                                              offered_qos_profiles=[offered_qos(topic in topics.LATCHED_TOPICS)])
             self.connections[topic] = conn
         if self.start_ns is None:
             self.start_ns = stamp_ns
@@ -134,30 +173,86 @@ class BagRecorder:
         self._busy = 0
         self._close_requested = False
         self._closed = False
-        self._early_frames: list[tuple[int, Any, Any]] = []
+        self._early_frames: list[tuple[int, list[tuple[str, Any]]]] = []
+        self._tree: TfTree | None = None
+        self._tree_links: frozenset[str] = frozenset()
+        self._tf_static: Any | None = None
+        self._markers: SceneMarkers | None = None
+        self._orders: dict[str, list[str]] = {}
         self.closed_segments: list[Path] = []
         self.message_count = 0
 
     # ----------------------------------------------------------------- twin hooks
-    def use_simulated_clock(self, robot_description: str) -> None:
-        """Switches to the twin's clock (frame simulation time) and records ``robot_description`` per segment."""
+    def use_simulated_clock(self, robot_description: str, scene: SceneModel | None = None) -> None:
+        """Switches to the twin's clock (frame simulation time) and records the robot and the scene.
+
+        Args:
+            robot_description: the URDF for ``/robot_description``; its joints give ``/tf`` and ``/tf_static``.
+            scene: fixture and fruit models for ``/scene/markers`` (None: no markers).
+        """
         self._clock_kind = CLOCK_SIMULATED
         self._robot_description = robot_description
+        self._tree = TfTree.from_urdf(robot_description)
+        self._tree_links = frozenset({self._tree.root} | {j.child for j in self._tree.joints})
+        self._markers = None if scene is None else SceneMarkers(scene, self.config.marker_period_s)
 
     def on_frame(self, frame: FrameLike) -> None:
-        """Physics-frame listener: writes ``/joint_states`` and ``/tf`` stamped with the frame's time."""
+        """Physics-frame listener: writes ``/clock``, ``/joint_states``, ``/tf`` and (when due) ``/scene/markers``
+        stamped with the frame's time; the first frame also fixes ``/tf_static``."""
         if self._closed:
             return
         self._clock_ns = max(self._clock_ns, messages.seconds_to_ns(frame.time_s))
+        if self._tf_static is None:
+            self._tf_static = self._static_message(frame)
+        batch = self._frame_messages(frame)
+        if self._segment is not None and not self._segment.has_static:
+            batch.insert(0, (topics.TF_STATIC, self._tf_static))
         if self._metadata is None:
             if len(self._early_frames) < MAX_EARLY_FRAMES:
-                self._early_frames.append((self._clock_ns, messages.joint_state_msg(frame, self._clock_ns),
-                                           messages.tf_msg(frame, self._clock_ns)))
+                self._early_frames.append((self._clock_ns, batch))
             return
         with self._writing():
-            self._write(topics.JOINT_STATES, messages.joint_state_msg(frame, self._clock_ns))
-            self._write(topics.TF, messages.tf_msg(frame, self._clock_ns))
+            for topic, msg in batch:
+                self._write(topic, msg)
         self._rotate_if_due(trial_ended=False)
+
+    def on_image(self, image: CameraImage) -> None:
+        """Head-camera listener: writes the JPEG image and its ``CameraInfo`` stamped with the image's time."""
+        if self._closed or self._metadata is None:
+            return
+        self._clock_ns = max(self._clock_ns, messages.seconds_to_ns(image.time_s))
+        camera = image.camera
+        with self._writing():
+            self._write(topics.CAMERA_IMAGE, messages.compressed_image_msg(self._clock_ns, image.frame_id,
+                                                                           image.jpeg))
+            self._write(topics.CAMERA_INFO_TOPIC, messages.camera_info_msg(
+                self._clock_ns, image.frame_id, camera.width_px, camera.height_px, camera.focal_px,
+                camera.focal_px, camera.width_px / 2.0, camera.height_px / 2.0))
+
+    def _static_message(self, frame: FrameLike) -> Any:
+        static = [] if self._tree is None else self._tree.static_transforms()
+        static += messages.world_transforms(frame, [name for name in STATIC_FIXTURES if name not in self._tree_links])
+        return messages.tf_message(self._clock_ns, static)
+
+    def _frame_messages(self, frame: FrameLike) -> list[tuple[str, Any]]:
+        stamp = self._clock_ns
+        transforms = []
+        root = None if self._tree is None else self._tree.root
+        if root is not None:
+            transforms += messages.world_transforms(frame, [root])
+        if self._tree is not None:
+            transforms += self._tree.moving_transforms(dict(zip(frame.joint_names, map(float, frame.joint_positions),
+                                                                strict=True)))
+        transforms += messages.world_transforms(frame, [name for name in frame.poses if name not in
+                                                        self._tree_links and name not in STATIC_FIXTURES])
+        batch = [(topics.CLOCK_TOPIC, messages.clock_msg(stamp)),
+                 (topics.JOINT_STATES, messages.joint_state_msg(frame, stamp)),
+                 (topics.TF, messages.tf_message(stamp, transforms))]
+        if self._markers is not None:
+            markers = self._markers.update(frame, stamp)
+            if markers is not None:
+                batch.append((topics.SCENE_MARKERS, markers))
+        return batch
 
     # ----------------------------------------------------------------- RunObserver
     def on_run_start(self, start: RunStart) -> None:
@@ -172,14 +267,15 @@ class BagRecorder:
         early, self._early_frames = self._early_frames, []
         clock_ns = self._clock_ns
         with self._writing():
-            for stamp_ns, joints, transforms in early:
+            for stamp_ns, batch in early:
                 self._clock_ns = stamp_ns
-                self._write(topics.JOINT_STATES, joints)
-                self._write(topics.TF, transforms)
+                for topic, msg in batch:
+                    self._write(topic, msg)
         self._clock_ns = clock_ns
 
     def on_iteration(self, record: IterationRecord) -> None:
-        """Writes the percept, the executed policy, reward sensors, rewards, activations and node counts."""
+        """Writes the percept, the executed policy, reward sensors, rewards, activations, node counts and a log
+        line."""
         if self._metadata is None or self._closed:
             return
         self._advance_clock(record.iteration)
@@ -188,33 +284,40 @@ class BagRecorder:
             self._write(topics.PERCEPT_TOPIC,
                         messages.percept_msg(record, self._metadata.percept_fields, self._clock_ns))
             self._write(topics.POLICY_TOPIC, messages.policy_msg(record, self._clock_ns))
+            counts = {name: float(count) for name, count in record.node_counts.items()}
             for topic, values in ((topics.REWARD_SENSORS, record.sensors), (topics.REWARDS, record.rewards),
                                   (topics.GOAL_ACTIVATIONS, record.goal_activations),
                                   (topics.DRIVE_ACTIVATIONS, record.drive_activations),
-                                  (topics.POLICY_ACTIVATIONS, record.policy_activations)):
-                self._write(topic, messages.named_values_msg(it, trial, values, self._clock_ns))
-            counts = {name: float(count) for name, count in record.node_counts.items()}
-            self._write(topics.NODE_COUNTS, messages.named_values_msg(it, trial, counts, self._clock_ns))
+                                  (topics.POLICY_ACTIVATIONS, record.policy_activations),
+                                  (topics.NODE_COUNTS, counts)):
+                order = self._orders.setdefault(topic, [])
+                self._write(topic, messages.named_values_msg(it, trial, values, self._clock_ns, order))
+            self._write(topics.ROSOUT, messages.log_msg(self._clock_ns, messages.iteration_line(record),
+                                                        "iteration"))
         self._rotate_if_due(trial_ended=False)
 
     def on_trial_end(self, record: TrialRecord) -> None:
-        """Writes ``/trial_end``; rotates the segment when its trial quota is reached."""
+        """Writes ``/trial_end`` and a log line; rotates the segment when its trial quota is reached."""
         if self._metadata is None or self._closed:
             return
         self._advance_clock(record.iteration)
         with self._writing():
             self._write(topics.TRIAL_END_TOPIC, messages.trial_end_msg(record, self._clock_ns))
+            self._write(topics.ROSOUT, messages.log_msg(self._clock_ns, messages.trial_end_line(record),
+                                                        "trial_end"))
             if self._segment is not None:
                 self._segment.trials += 1
         self._rotate_if_due(trial_ended=True)
 
     def on_memory_event(self, event: MemoryEvent) -> None:
-        """Writes ``/memory_events``."""
+        """Writes ``/memory_events`` and a log line."""
         if self._metadata is None or self._closed:
             return
         self._advance_clock(event.iteration)
         with self._writing():
             self._write(topics.MEMORY_EVENTS, messages.memory_event_msg(event, self._clock_ns))
+            self._write(topics.ROSOUT, messages.log_msg(self._clock_ns, messages.memory_event_line(event),
+                                                        "memory_event"))
 
     def on_run_end(self) -> None:
         """Closes the open segment (same as :meth:`close`)."""
@@ -258,8 +361,12 @@ class BagRecorder:
     def _write(self, topic: str, msg: Any) -> None:
         if self._segment is None:
             self._open_segment()
+            if topic == topics.TF_STATIC:
+                return  # the opening of the segment wrote it
         assert self._segment is not None
         self._segment.write(topic, self._clock_ns, msg)
+        if topic == topics.TF_STATIC:
+            self._segment.has_static = True
         self.message_count += 1
 
     def _open_segment(self) -> None:
@@ -269,10 +376,20 @@ class BagRecorder:
             self._segment = _Segment(path, self.config)
         except WriterError as err:
             raise BagError(f"{path}: cannot create the segment: {err}") from err
+        opening = []
+        if self._metadata is not None:
+            meta = RunMetadata(**{**self._metadata.__dict__, "segment": self._segment_index})
+            opening.append((topics.RUN_METADATA, messages.string_msg(meta.to_json())))
         if self._robot_description is not None:
-            self._segment.write(topics.ROBOT_DESCRIPTION, self._clock_ns,
-                                messages.string_msg(self._robot_description))
+            opening.append((topics.ROBOT_DESCRIPTION, messages.string_msg(self._robot_description)))
+        if self._tf_static is not None:
+            opening.append((topics.TF_STATIC, self._tf_static))
+        if self._markers is not None:
+            self._markers.restart()
+        for topic, msg in opening:
+            self._segment.write(topic, self._clock_ns, msg)
             self.message_count += 1
+        self._segment.has_static = self._tf_static is not None
 
     def _close_segment(self) -> None:
         segment, self._segment = self._segment, None

@@ -1,10 +1,12 @@
-"""Kinematic replay of a twin bag in PyBullet: ``/joint_states`` drive the robot, ``/tf`` places fruits and fixtures.
+"""Kinematic replay of a bag in PyBullet: ``/joint_states`` drive the robot, ``/tf`` places fruits and fixtures.
 
 The scene is built by ``twin.sim.scene`` (never re-described here). Robot links in ``/tf`` are not applied: the joint
-positions pose the robot. Fixtures (scale, baskets, button) and fruits are teleported to their recorded poses
-(PyBullet base poses, as the twin reports them). Fruit shapes and sizes are not in the bag, so fruits are shown as
-spheres of the layout's mean fruit size. Playback follows the recorded stamps divided by ``speed``; when frames
-are rendered headless (``--frames`` / ``--video`` without ``--gui``), it runs as fast as it can instead.
+positions pose the robot (joints the twin does not have are ignored, so any bag with TIAGo++ ``/joint_states``, for
+instance one recorded on the real robot, replays). Fixtures and fruits with a ``world -> name`` transform on ``/tf``
+or ``/tf_static`` are teleported there. Fruits take the shape and size of their ``/scene/markers`` marker (a fruit
+without one is a sphere of the layout's mean fruit size) and are hidden on DELETE or when absent from a frame's
+``/tf``. Playback follows the recorded stamps divided by ``speed``; when frames are rendered headless (``--frames``
+/ ``--video`` without ``--gui``), it runs as fast as it can instead.
 """
 
 from __future__ import annotations
@@ -22,7 +24,9 @@ from PIL import Image
 from logs import topics
 from logs.bagmeta import BagError
 from logs.errors import LogsConfigError, check_int, check_number
-from logs.reader import iter_messages, open_bag
+from logs.markers import ADD, CYLINDER, DELETE, FRUIT_NAMESPACE, SPHERE
+from logs.messages import WORLD_FRAME
+from logs.reader import BagInfo, iter_messages, open_bag
 from twin.sim import scene as twin_scene
 from twin.sim.bullet import pb
 from twin.sim.config import TwinConfig
@@ -109,12 +113,15 @@ class _Frame:
     stamp_ns: int
     joints: Any = None
     transforms: Any = None
+    static: list[Any] = field(default_factory=list)
+    markers: list[Any] = field(default_factory=list)
 
 
-def _frames(bag: Path) -> Iterator[_Frame]:
-    """Yields each recorded physics frame (the /joint_states and /tf messages sharing a stamp)."""
+def _frames(info: BagInfo) -> Iterator[_Frame]:
+    """Yields each recorded physics frame (the /joint_states, /tf, /tf_static and /scene/markers messages sharing
+    a stamp)."""
     pending: _Frame | None = None
-    for message in iter_messages(bag, [topics.JOINT_STATES, topics.TF]):
+    for message in iter_messages(info, [topics.JOINT_STATES, topics.TF, topics.TF_STATIC, topics.SCENE_MARKERS]):
         if pending is not None and message.stamp_ns != pending.stamp_ns:
             yield pending
             pending = None
@@ -122,8 +129,12 @@ def _frames(bag: Path) -> Iterator[_Frame]:
             pending = _Frame(message.stamp_ns)
         if message.topic == topics.JOINT_STATES:
             pending.joints = message.msg
-        else:
+        elif message.topic == topics.TF:
             pending.transforms = message.msg
+        elif message.topic == topics.TF_STATIC:
+            pending.static.append(message.msg)
+        else:
+            pending.markers.append(message.msg)
     if pending is not None:
         yield pending
 
@@ -135,9 +146,10 @@ class _KinematicScene:
         config = TwinConfig(gui=gui)
         self.scene = twin_scene.build_scene(config)
         layout = config.layout
-        self._fruit_spec = twin_scene.fruit_spec("sphere", float(np.mean(layout.fruit_size_m)),
-                                                 layout.fruit_density_kg_m3)
-        self._fruit_bodies: dict[str, int] = {}
+        self._density = layout.fruit_density_kg_m3
+        self._fruit_spec = twin_scene.fruit_spec("sphere", float(np.mean(layout.fruit_size_m)), self._density)
+        self._specs: dict[str, twin_scene.FruitSpec] = {}
+        self._fruit_bodies: dict[str, tuple[int, twin_scene.FruitSpec]] = {}
 
     def apply(self, frame: _Frame) -> None:
         scene = self.scene
@@ -146,12 +158,24 @@ class _KinematicScene:
                 index = scene.joint_index.get(name)
                 if index is not None:
                     pb.resetJointState(scene.robot, index, position, physicsClientId=scene.client)
+        for markers in frame.markers:
+            self._apply_markers(markers)
+        for static in frame.static:
+            self._place(static.transforms)
         if frame.transforms is None:
             return
+        seen = self._place(frame.transforms.transforms)
+        for name, (body, _) in self._fruit_bodies.items():
+            if name not in seen:
+                pb.resetBasePositionAndOrientation(body, _PARKED_M, [0, 0, 0, 1], physicsClientId=scene.client)
+
+    def _place(self, transforms: Any) -> set[str]:
         seen: set[str] = set()
-        for transform in frame.transforms.transforms:
+        for transform in transforms:
             name = transform.child_frame_id
-            body = scene.fixtures.get(name)
+            if transform.header.frame_id != WORLD_FRAME:
+                continue
+            body = self.scene.fixtures.get(name)
             if body is None and name.startswith("fruit_"):
                 body = self._fruit_body(name)
             if body is None:
@@ -159,17 +183,31 @@ class _KinematicScene:
             seen.add(name)
             t, q = transform.transform.translation, transform.transform.rotation
             pb.resetBasePositionAndOrientation(body, [t.x, t.y, t.z], [q.x, q.y, q.z, q.w],
-                                               physicsClientId=scene.client)
-        for name, body in self._fruit_bodies.items():
-            if name not in seen:
-                pb.resetBasePositionAndOrientation(body, _PARKED_M, [0, 0, 0, 1], physicsClientId=scene.client)
+                                               physicsClientId=self.scene.client)
+        return seen
+
+    def _apply_markers(self, array: Any) -> None:
+        for marker in array.markers:
+            if marker.ns != FRUIT_NAMESPACE:
+                continue
+            name = marker.header.frame_id
+            if marker.action == DELETE and name in self._fruit_bodies:
+                pb.resetBasePositionAndOrientation(self._fruit_bodies[name][0], _PARKED_M, [0, 0, 0, 1],
+                                                   physicsClientId=self.scene.client)
+            elif marker.action == ADD and marker.type in (SPHERE, CYLINDER):
+                shape: twin_scene.FruitShape = "sphere" if marker.type == SPHERE else "cylinder"
+                self._specs[name] = twin_scene.fruit_spec(shape, float(marker.scale.x), self._density)
 
     def _fruit_body(self, name: str) -> int:
-        body = self._fruit_bodies.get(name)
-        if body is None:
-            created = twin_scene.spawn_fruit(self.scene, self._fruit_spec, _PARKED_M)
-            body = self.scene.fruits[created][0]
-            self._fruit_bodies[name] = body
+        spec = self._specs.get(name, self._fruit_spec)
+        known = self._fruit_bodies.get(name)
+        if known is not None and known[1] == spec:
+            return known[0]
+        if known is not None:
+            pb.removeBody(known[0], physicsClientId=self.scene.client)
+        created = twin_scene.spawn_fruit(self.scene, spec, _PARKED_M)
+        body = self.scene.fruits.pop(created)[0]
+        self._fruit_bodies[name] = (body, spec)
         return body
 
     def render(self, camera: CameraConfig) -> npt.NDArray[np.uint8]:
@@ -197,7 +235,7 @@ def replay_bag(config: ReplayConfig, sleep: Callable[[float], None] = time.sleep
     Raises:
         BagError: the bag cannot be read or holds no ``/joint_states`` (not a twin run).
     """
-    info = open_bag(config.bag)
+    info = open_bag(config.bag, foreign=True)
     if topics.JOINT_STATES not in info.topics:
         raise BagError(f"{config.bag}: no {topics.JOINT_STATES} to replay (world {info.metadata.world!r}: "
                        "discrete-world bags hold the cognitive topics only)")
@@ -213,7 +251,7 @@ def replay_bag(config: ReplayConfig, sleep: Callable[[float], None] = time.sleep
     wall_start = time.perf_counter()
     scene = _KinematicScene(config.gui)
     try:
-        for frame in _frames(config.bag):
+        for frame in _frames(info):
             if first_ns is None:
                 first_ns = next_render_ns = frame.stamp_ns
             if pace:

@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import numpy.typing as npt
@@ -137,6 +137,11 @@ class Frame:
     joint_names: tuple[str, ...]
     joint_positions: npt.NDArray[np.float64]
     poses: dict[str, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]] = field(default_factory=dict)
+    joint_velocities: npt.NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    joint_efforts: npt.NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    fruits: dict[str, tuple[int, Any]] = field(default_factory=dict)
+    button_light: bool = False
+    scale_state: int = 0
 
 
 def run_start(world: str = "discrete", seed: int = 7) -> RunStart:
@@ -201,3 +206,7 @@ def feed(recorder: object, event: Event) -> None:
         recorder.on_trial_end(event)  # type: ignore[attr-defined]
     else:
         recorder.on_frame(event)  # type: ignore[attr-defined]
+
+
+#: The smallest robot description the recorder accepts (one link, the root of its TF tree).
+STAND_IN_URDF = "<robot name='stand_in'><link name='base_link'/></robot>"

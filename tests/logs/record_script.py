@@ -17,7 +17,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository r
 
 from architecture.events import TrialRecord  # noqa: E402
 from logs.recorder import BagRecorder, RecorderConfig, segment_name  # noqa: E402
-from tests.helpers import feed, run_events, run_start  # noqa: E402
+from tests.helpers import STAND_IN_URDF, feed, run_events, run_start  # noqa: E402
 
 
 def main() -> int:
@@ -30,7 +30,7 @@ def main() -> int:
             sys.exit(0)
         signal.signal(signal.SIGTERM, stop)
         signal.signal(signal.SIGINT, stop)
-    recorder.use_simulated_clock("<robot name='stand_in'/>")
+    recorder.use_simulated_clock(STAND_IN_URDF)
     recorder.on_run_start(run_start("twin"))
     print("started", flush=True)
     closed = 0

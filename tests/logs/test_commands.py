@@ -12,7 +12,7 @@ from logs.inspect import describe_bag
 from logs.plot import PlotConfig, plot_bag, read_series
 from logs.reader import open_bag
 from logs.recorder import BagRecorder, RecorderConfig
-from tests.helpers import feed, run_events, run_start
+from tests.helpers import STAND_IN_URDF, feed, run_events, run_start
 from twin.cli.main import main
 
 
@@ -59,7 +59,7 @@ def test_plot_reads_trials_and_activations_from_the_bag(bag: Path, tmp_path: Pat
 
 def test_plot_of_a_bag_without_trials_or_activations_is_an_error(tmp_path: Path) -> None:
     recorder = BagRecorder(tmp_path / "bag")
-    recorder.use_simulated_clock("<robot/>")
+    recorder.use_simulated_clock(STAND_IN_URDF)
     recorder.on_run_start(run_start("twin"))
     for event in run_events(1, trials=1, iterations_per_trial=1, frames_per_iteration=2):
         if not hasattr(event, "trial"):

@@ -11,12 +11,12 @@ from logs.bagmeta import BagError
 from logs.reader import open_bag, verify_bag
 from logs.recorder import BagRecorder, RecorderConfig
 from logs.types import bag_typestore
-from tests.helpers import feed, run_events, run_start
+from tests.helpers import STAND_IN_URDF, feed, run_events, run_start
 
 
 def _record(path: Path, storage: str) -> Path:
     recorder = BagRecorder(path, RecorderConfig(storage=storage, segment_trials=0, segment_seconds=0.0))
-    recorder.use_simulated_clock("<robot/>")
+    recorder.use_simulated_clock(STAND_IN_URDF)
     recorder.on_run_start(run_start("twin"))
     for event in run_events(4, trials=6, iterations_per_trial=5, frames_per_iteration=5):
         feed(recorder, event)

@@ -12,9 +12,10 @@ from PIL import Image
 from architecture.events import TrialRecord
 from logs.bagmeta import BagError
 from logs.errors import LogsConfigError
+from logs.reader import open_bag
 from logs.recorder import BagRecorder
 from logs.replay import ReplayConfig, _frames, _KinematicScene, replay_bag
-from tests.helpers import Frame, run_start
+from tests.helpers import STAND_IN_URDF, Frame, run_start
 from twin.cli.main import main
 from twin.sim.bullet import pb
 
@@ -45,7 +46,7 @@ def twin_bag(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, tuple[str,
     path = tmp_path_factory.mktemp("replay") / "bag"
     names = _joint_names()
     recorder = BagRecorder(path)
-    recorder.use_simulated_clock("<robot/>")
+    recorder.use_simulated_clock(STAND_IN_URDF)
     recorder.on_run_start(run_start("twin"))
     for k in range(FRAMES):
         recorder.on_frame(_frame(names, k))
@@ -55,7 +56,7 @@ def twin_bag(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, tuple[str,
 
 def test_applying_a_frame_poses_robot_fixtures_and_fruits(twin_bag: tuple[Path, tuple[str, ...]]) -> None:
     path, names = twin_bag
-    frames = list(_frames(path))
+    frames = list(_frames(open_bag(path)))
     assert len(frames) == FRAMES
     scene = _KinematicScene(gui=False)
     try:
@@ -67,7 +68,7 @@ def test_applying_a_frame_poses_robot_fixtures_and_fruits(twin_bag: tuple[Path, 
             assert got == pytest.approx(expected.joint_positions[0])
         scale_xyz = pb.getBasePositionAndOrientation(s.fixtures["scale"], physicsClientId=s.client)[0]
         np.testing.assert_allclose(scale_xyz, expected.poses["scale"][0], atol=1e-9)
-        fruit_body = s.fruits["fruit_0"][0]
+        fruit_body = scene._fruit_bodies["fruit_0"][0]
         fruit_xyz = pb.getBasePositionAndOrientation(fruit_body, physicsClientId=s.client)[0]
         np.testing.assert_allclose(fruit_xyz, expected.poses["fruit_0"][0], atol=1e-9)
         scene.apply(frames[-1])  # fruit absent from /tf: parked out of view

@@ -14,8 +14,9 @@ from mcap_ros2.decoder import DecoderFactory
 from architecture.events import IterationRecord, MemoryEvent, TrialRecord
 from logs import topics
 from logs.bagmeta import CLOCK_SIMULATED, CLOCK_SYNTHETIC
+from logs.messages import named_values_dict
 from logs.reader import iter_messages, open_bag, verify_bag
-from logs.recorder import BagRecorder, RecorderConfig
+from logs.recorder import STATIC_FIXTURES, BagRecorder, RecorderConfig
 from tests.helpers import Event, Frame, feed, run_events, run_start
 
 ROBOT_URDF = "<robot name='stand_in'><link name='base_link'/></robot>"
@@ -57,7 +58,7 @@ def _check_cognitive(events: Sequence[object], grouped: dict[str, list[Any]]) ->
                              (topics.DRIVE_ACTIVATIONS, "drive_activations"),
                              (topics.POLICY_ACTIVATIONS, "policy_activations"),
                              (topics.NODE_COUNTS, "node_counts")):
-        got = [dict(zip(m.msg.names, m.msg.values.tolist(), strict=True)) for m in grouped[topic]]
+        got = [named_values_dict(m.msg) for m in grouped[topic]]
         assert got == [{k: float(v) for k, v in getattr(r, attribute).items()} for r in iterations], topic
     memory = [e for e in events if isinstance(e, MemoryEvent)]
     assert [(m.msg.iteration, m.msg.kind, m.msg.node, m.msg.node_type, m.msg.target, m.msg.origin,
@@ -90,7 +91,8 @@ def test_discrete_run_round_trips_cognitive_topics_only(tmp_path: Path, storage:
 def test_twin_run_round_trips_scene_topics(tmp_path: Path, storage: str) -> None:
     events = _record(tmp_path / "bag", storage, twin=True)
     info = open_bag(tmp_path / "bag")
-    assert set(info.topics) == set(topics.ALL_TOPICS)
+    # no scene model and no camera in this stand-in run
+    assert set(info.topics) == set(topics.ALL_TOPICS) - set(topics.CAMERA_TOPICS) - {topics.SCENE_MARKERS}
     assert info.metadata.clock == CLOCK_SIMULATED
     grouped = _by_topic(tmp_path / "bag")
     _check_cognitive(events, grouped)
@@ -101,13 +103,23 @@ def test_twin_run_round_trips_scene_topics(tmp_path: Path, storage: str) -> None
         assert joints.stamp_ns == tf.stamp_ns == round(frame.time_s * 1e9)
         assert list(joints.msg.name) == list(frame.joint_names)
         np.testing.assert_array_equal(joints.msg.position, frame.joint_positions)
-        assert [t.child_frame_id for t in tf.msg.transforms] == list(frame.poses)
+        # the root of the (one-link) robot, then every body that is neither a link nor a fixed fixture
+        assert [t.child_frame_id for t in tf.msg.transforms] == [
+            name for name in frame.poses if name not in STATIC_FIXTURES]
         for transform in tf.msg.transforms:
             position, quat = frame.poses[transform.child_frame_id]
             assert transform.header.frame_id == "world"
             got = transform.transform
             np.testing.assert_array_equal([got.translation.x, got.translation.y, got.translation.z], position)
             np.testing.assert_array_equal([got.rotation.x, got.rotation.y, got.rotation.z, got.rotation.w], quat)
+    [static] = grouped[topics.TF_STATIC]
+    first = frames[0]
+    assert [t.child_frame_id for t in static.msg.transforms] == [n for n in first.poses if n in STATIC_FIXTURES]
+    for transform in static.msg.transforms:
+        got = transform.transform.translation
+        np.testing.assert_array_equal([got.x, got.y, got.z], first.poses[transform.child_frame_id][0])
+    assert [m.msg.clock.sec * 10**9 + m.msg.clock.nanosec for m in grouped[topics.CLOCK_TOPIC]] == [
+        round(f.time_s * 1e9) for f in frames]
     # cognitive messages carry the simulated time of the last frame before them
     policy_stamps = [m.stamp_ns for m in grouped[topics.POLICY_TOPIC]]
     assert policy_stamps == [round(frames[3 * k + 2].time_s * 1e9) for k in range(12)]

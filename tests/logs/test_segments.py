@@ -14,7 +14,7 @@ from logs.bagmeta import BagError
 from logs.errors import LogsConfigError, LogsError
 from logs.reader import iter_messages, open_bag, verify_bag
 from logs.recorder import BagRecorder, RecorderConfig
-from tests.helpers import feed, run_events, run_start
+from tests.helpers import STAND_IN_URDF, feed, run_events, run_start
 
 SCRIPT = Path(__file__).with_name("record_script.py")
 
@@ -22,7 +22,7 @@ SCRIPT = Path(__file__).with_name("record_script.py")
 def _record(path: Path, config: RecorderConfig, trials: int = 5, frames: int = 0) -> None:
     recorder = BagRecorder(path, config)
     if frames:
-        recorder.use_simulated_clock("<robot/>")
+        recorder.use_simulated_clock(STAND_IN_URDF)
     recorder.on_run_start(run_start("twin" if frames else "discrete"))
     for event in run_events(2, trials=trials, iterations_per_trial=4, frames_per_iteration=frames):
         feed(recorder, event)
@@ -144,7 +144,7 @@ def test_frames_before_run_start_are_kept_and_written_first(tmp_path: Path) -> N
 
     rng = np.random.default_rng(0)
     recorder = BagRecorder(tmp_path / "bag")
-    recorder.use_simulated_clock("<robot/>")
+    recorder.use_simulated_clock(STAND_IN_URDF)
     early = [frame(rng, 0.1 * k) for k in range(1, 4)]  # the world's first reset runs before on_run_start
     for f in early:
         recorder.on_frame(f)

@@ -23,6 +23,7 @@ from skills.interaction import AskNicely, PressButton
 from skills.kinematics import SIDES, RobotKinematics, Side
 from skills.motion import move_chain, park, ready_configuration
 from skills.pick_place import PickFruit, PlaceFruit, SortFruit, TestFruit
+from twin.sim.camera import CameraImage, HeadCamera, HeadCameraConfig
 from twin.sim.config import TwinConfig
 from twin.sim.driver import PyBulletDriver
 from twin.sim.experimenter import SETTLE_S, SimExperimenter
@@ -101,7 +102,15 @@ class EmbodiedWorld(TaskWorld):
     # ----------------------------------------------------------------- frames for loggers
     def add_frame_listener(self, listener: Callable[[SceneFrame], None], rate_hz: float) -> None:
         """Calls ``listener`` with a :class:`SceneFrame` at ``rate_hz`` of simulated time."""
-        self.driver.add_step_listener(lambda time_s: listener(capture_frame(self.scene, time_s)), rate_hz)
+        self.driver.add_step_listener(lambda time_s: listener(capture_frame(
+            self.scene, time_s, self.driver.button_light(), self.task.scale_state)), rate_hz)
+
+    def add_camera_listener(self, listener: Callable[[CameraImage], None], rate_hz: float,
+                            camera: HeadCameraConfig | None = None) -> None:
+        """Calls ``listener`` with a rendered head-camera image at ``rate_hz`` of simulated time."""
+        head = HeadCamera(self.scene, prepared_robot_urdf(self.twin_config.cache_dir).read_text(encoding="utf-8"),
+                          camera)
+        self.driver.add_step_listener(lambda time_s: listener(head.capture(time_s)), rate_hz)
 
     # ----------------------------------------------------------------- perception
     def fruit_names(self) -> list[str]:

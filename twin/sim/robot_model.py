@@ -87,6 +87,21 @@ def prepared_urdf_text(source: Path, package_root: Path) -> str:
     return ET.tostring(robot, encoding="unicode")
 
 
+def portable_urdf_text(text: str, package_root: Path | None = None) -> str:
+    """Returns prepared URDF ``text`` with its absolute mesh paths turned back into ``package://example-robot-data/``.
+
+    The result names meshes the way ROS 2 tools resolve them on any machine (``docs/viewing.md``); the kinematics
+    and every other element are unchanged.
+    """
+    root = str(package_root or example_robot_data_dir())
+    tree = ET.fromstring(text)
+    for mesh in tree.iter("mesh"):
+        filename = mesh.get("filename", "")
+        if filename.startswith(root + "/"):
+            mesh.set("filename", PACKAGE_PREFIX + filename[len(root) + 1:])
+    return ET.tostring(tree, encoding="unicode")
+
+
 def prepared_robot_urdf(cache_override: Path | None = None) -> Path:
     """Returns the path of the prepared TIAGo++ URDF, building it into the cache folder on first use.
 

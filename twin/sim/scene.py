@@ -18,7 +18,13 @@ import numpy.typing as npt
 from twin.errors import ConfigError
 from twin.sim.bullet import c_stdout_silenced, pb
 from twin.sim.config import TwinConfig, TwinLayout
-from twin.sim.robot_model import cache_dir, example_robot_data_dir, prepared_robot_urdf, write_atomically
+from twin.sim.robot_model import (
+    cache_dir,
+    example_robot_data_dir,
+    portable_urdf_text,
+    prepared_robot_urdf,
+    write_atomically,
+)
 from urdf import render_urdf
 
 FruitShape = Literal["sphere", "cylinder"]
@@ -124,6 +130,11 @@ def _basket_text(layout: TwinLayout, rgba: str) -> str:
                        wall=BASKET_WALL_M, rgba=rgba)
 
 
+def _scale_text(layout: TwinLayout) -> str:
+    half = layout.scale_size_m / 2
+    return render_urdf("scale", size=layout.scale_size_m, half=half - 0.005, lip_z=SCALE_PLATE_HEIGHT_M + 0.006)
+
+
 def _fruit_text(spec: FruitSpec) -> str:
     radius = spec.size_m / 2
     if spec.shape == "sphere":
@@ -172,9 +183,7 @@ def build_scene(config: TwinConfig) -> Scene:
           "basket_reject": (layout.basket_x_m, -layout.basket_lateral_m), "button": layout.button_xy_m,
           "scale": (float(np.mean(layout.scale_x_m)), float(np.mean(layout.scale_lateral_m)))}
     table = pb.loadURDF(str(_cached_urdf(cache, "table", _table_text(layout))), [table_x, 0, 0], **fixed)
-    half = layout.scale_size_m / 2
-    scale_text = render_urdf("scale", size=layout.scale_size_m, half=half - 0.005, lip_z=SCALE_PLATE_HEIGHT_M + 0.006)
-    scale = pb.loadURDF(str(_cached_urdf(cache, "scale", scale_text)),
+    scale = pb.loadURDF(str(_cached_urdf(cache, "scale", _scale_text(layout))),
                         [*xy["scale"], layout.table_height_m], **fixed)
     accept = pb.loadURDF(str(_cached_urdf(cache, "basket", _basket_text(layout, ACCEPT_RGBA))),
                          [*xy["basket_accept"], 0], **fixed)
@@ -227,22 +236,36 @@ class SceneFrame:
         time_s: simulated time.
         joint_names: movable robot joints.
         joint_positions: their positions.
-        poses: (position, quaternion xyzw) of robot links, fruits (``fruit_<i>``), ``scale``, ``basket_accept``,
-            ``basket_reject`` and ``button``.
+        poses: (position, quaternion xyzw) of robot links, fruits (``fruit_<i>``), ``table``, ``scale``,
+            ``basket_accept``, ``basket_reject`` and ``button``.
+        joint_velocities: joint velocities (rad/s, m/s), same order as ``joint_names`` (empty when not read).
+        joint_efforts: motor torques / forces PyBullet applied in the last step (N m, N; empty when not read).
+        fruits: fruit name -> (body id, spec) of the fruits present (a copy of ``Scene.fruits``).
+        button_light: whether the button's light is on.
+        scale_state: the scale's verdict (``twin.world.task`` SCALE_UNTESTED / SCALE_VALID / SCALE_INVALID).
     """
 
     time_s: float
     joint_names: tuple[str, ...]
     joint_positions: npt.NDArray[np.float64]
     poses: dict[str, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]]
+    joint_velocities: npt.NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    joint_efforts: npt.NDArray[np.float64] = field(default_factory=lambda: np.zeros(0))
+    fruits: dict[str, tuple[int, FruitSpec]] = field(default_factory=dict)
+    button_light: bool = False
+    scale_state: int = 0
 
 
-def capture_frame(scene: Scene, time_s: float) -> SceneFrame:
-    """Reads joint positions and the poses of robot links (URDF frames), fruits and fixtures."""
+def capture_frame(scene: Scene, time_s: float, button_light: bool = False, scale_state: int = 0) -> SceneFrame:
+    """Reads joint states and the poses of robot links (URDF frames), fruits and fixtures.
+
+    ``button_light`` and ``scale_state`` are copied into the frame (the driver and the task know them).
+    """
     client, robot = scene.client, scene.robot
     names = tuple(scene.joint_index)
     indices = [scene.joint_index[n] for n in names]
-    joints = np.array([s[0] for s in pb.getJointStates(robot, indices, physicsClientId=client)])
+    states = pb.getJointStates(robot, indices, physicsClientId=client)
+    joints = np.array([s[0] for s in states])
     poses: dict[str, tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]] = {}
     base_p, base_q = pb.getBasePositionAndOrientation(robot, physicsClientId=client)
     poses["base_footprint"] = (np.array(base_p), np.array(base_q))
@@ -252,12 +275,26 @@ def capture_frame(scene: Scene, time_s: float) -> SceneFrame:
     for name, (body, _) in scene.fruits.items():
         p, q = pb.getBasePositionAndOrientation(body, physicsClientId=client)
         poses[name] = (np.array(p), np.array(q))
-    for name in ("scale", "basket_accept", "basket_reject", "button"):
+    for name in ("table", "scale", "basket_accept", "basket_reject", "button"):
         p, q = pb.getBasePositionAndOrientation(scene.fixtures[name], physicsClientId=client)
         poses[name] = (np.array(p), np.array(q))
-    return SceneFrame(time_s, names, joints, poses)
+    return SceneFrame(time_s, names, joints, poses, joint_velocities=np.array([s[1] for s in states]),
+                      joint_efforts=np.array([s[3] for s in states]), fruits=dict(scene.fruits),
+                      button_light=bool(button_light), scale_state=int(scale_state))
 
 
 def robot_description(cache_override: Path | None = None) -> str:
-    """Returns the URDF text of the prepared robot (for the ``/robot_description`` topic)."""
-    return prepared_robot_urdf(cache_override).read_text(encoding="utf-8")
+    """Returns the URDF text of the prepared robot for the ``/robot_description`` topic (``package://`` meshes)."""
+    return portable_urdf_text(prepared_robot_urdf(cache_override).read_text(encoding="utf-8"))
+
+
+def fixture_urdf_texts(layout: TwinLayout) -> dict[str, str]:
+    """Returns the URDF text each fixture body is built from, by fixture name (for scene markers)."""
+    return {"table": _table_text(layout), "scale": _scale_text(layout),
+            "basket_accept": _basket_text(layout, ACCEPT_RGBA), "basket_reject": _basket_text(layout, REJECT_RGBA),
+            "button": render_urdf("button")}
+
+
+def fruit_urdf_text(spec: FruitSpec) -> str:
+    """Returns the URDF text a fruit body of ``spec`` is built from (for scene markers)."""
+    return _fruit_text(spec)

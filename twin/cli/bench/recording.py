@@ -106,6 +106,11 @@ class _Timed:
         with self._timing():
             self.recorder.on_frame(frame)
 
+    def on_camera_step(self, camera: Any, time_s: float) -> None:
+        """Renders, encodes and records one head-camera image (all of it timed: it is a cost of recording)."""
+        with self._timing():
+            self.recorder.on_image(camera.capture(time_s))
+
 
 def _bag_bytes(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob("*") if p.suffix in {".mcap", ".db3"})
@@ -143,9 +148,11 @@ def bench_twin_recording(trials: int = 2, seed: int = 0, world_name: str = "twin
                          config: RecorderConfig | None = None) -> RecordingBench:
     """Runs the architecture on the PyBullet twin with a recorder attached to its frames; times the recorder."""
     from architecture.run import RunConfig, run, run_rng
-    from logs.attach import FrameSource
+    from logs.attach import FrameSource, attach_to_twin
     from twin.env.factory import make_world
-    from twin.sim.scene import robot_description
+    from twin.sim.camera import HeadCamera
+    from twin.sim.embodied import EmbodiedWorld
+    from twin.sim.robot_model import prepared_robot_urdf
     from twin.world.config import WorldConfig
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -154,18 +161,22 @@ def bench_twin_recording(trials: int = 2, seed: int = 0, world_name: str = "twin
                                world=world_name, world_config=WorldConfig().to_dict())
         rng = run_rng(seed)
         world = make_world(world_name, WorldConfig(), rng)
-        if not isinstance(world, FrameSource):
+        if not isinstance(world, FrameSource) or not isinstance(world, EmbodiedWorld):
             raise TypeError(f"world {world_name!r} reports no physics frames")
         recorder = BagRecorder(folder / "bag", config)
         timed = _Timed(recorder)
-        recorder.use_simulated_clock(robot_description())
-        world.add_frame_listener(timed.on_frame, recorder.config.joint_rate_hz)
+        attach_to_twin(recorder, world, timed.on_frame, camera=False)
+        if recorder.config.camera_rate_hz > 0:
+            head = HeadCamera(world.scene, prepared_robot_urdf().read_text(encoding="utf-8"))
+            world.driver.add_step_listener(lambda time_s: timed.on_camera_step(head, time_s),
+                                           recorder.config.camera_rate_hz)
         start = time.perf_counter()
         run(run_config, world, [timed], rng=rng)
         wall = time.perf_counter() - start
         world.close()
         return RecordingBench(f"twin run, {trials} trials, {recorder.config.storage}, "
-                              f"{recorder.config.joint_rate_hz:g} Hz frames", wall, timed.elapsed_s,
+                              f"{recorder.config.joint_rate_hz:g} Hz frames, camera "
+                              f"{recorder.config.camera_rate_hz:g} Hz", wall, timed.elapsed_s,
                               _sim_s(folder / "bag"), _bag_bytes(folder / "bag"), recorder.message_count)
 
 
