@@ -4,7 +4,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: reproduce test test-fast test-slow lint bench clean
+.PHONY: reproduce test test-fast test-slow lint bench ros-msgs clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -37,6 +37,10 @@ lint: $(STAMP)
 
 bench: $(STAMP)
 	$(BIN)/emdb bench
+
+## Refresh the ROS 2 interface package's .msg files from logs/msg (their one source).
+ros-msgs:
+	cp logs/msg/*.msg ros/emdb_msgs/msg/
 
 clean:
 	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

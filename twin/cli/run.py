@@ -30,6 +30,8 @@ class RunCommandConfig:
         bag: record the run as a ROS 2 bag in this folder ("" = no bag; see ``logs.recorder``).
         bag_storage: bag storage, ``mcap`` (zstd chunks) or ``sqlite3``.
         bag_segment_trials: start a new bag segment every this many trials (0 = never by trials).
+        bag_version: rosbag2 metadata version, 8 (ROS 2 Humble and later read it) or 9 (Jazzy and later).
+        camera_rate_hz: head-camera images per simulated second in a twin bag (0 = no camera).
     """
 
     condition: str = "full"
@@ -45,6 +47,8 @@ class RunCommandConfig:
     bag: str = ""
     bag_storage: str = "mcap"
     bag_segment_trials: int = 10
+    bag_version: int = 8
+    camera_rate_hz: float = 0.25
 
     @property
     def spec(self) -> RunSpec:
@@ -67,7 +71,9 @@ def _observers_for(config: RunCommandConfig) -> Any:
         from logs.recorder import RecorderConfig
 
         return [recorder_for(config.bag, world, RecorderConfig(storage=config.bag_storage,
-                                                               segment_trials=config.bag_segment_trials))]
+                                                               segment_trials=config.bag_segment_trials,
+                                                               bag_version=config.bag_version,
+                                                               camera_rate_hz=config.camera_rate_hz))]
 
     return make
 
@@ -87,7 +93,8 @@ def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
                             resume=args.resume or "", world=args.world, max_iterations=args.max_iterations,
                             memory=args.memory or "", extend=bool(args.resume) and args.trials is not None,
                             progress=args.progress, bag=args.bag or "", bag_storage=args.bag_storage,
-                            bag_segment_trials=args.bag_segment_trials)
+                            bag_segment_trials=args.bag_segment_trials, bag_version=args.bag_version,
+                            camera_rate_hz=args.camera_rate)
 
 
 def _main(args: argparse.Namespace) -> int:
@@ -130,4 +137,10 @@ def register(subparsers: Any) -> None:
                         help="bag storage (default: %(default)s, zstd chunk compression)")
     parser.add_argument("--bag-segment-trials", type=int, default=defaults.bag_segment_trials,
                         help="new bag segment every N trials, 0 = never (default: %(default)s)")
+    parser.add_argument("--bag-version", type=int, choices=(8, 9), default=defaults.bag_version,
+                        help="rosbag2 metadata version: 8 is read by ROS 2 Humble and later, 9 by Jazzy and "
+                             "later (default: %(default)s)")
+    parser.add_argument("--camera-rate", type=float, default=defaults.camera_rate_hz, metavar="HZ",
+                        help="head-camera images per simulated second in a twin bag, 0 = no camera "
+                             "(default: %(default)s)")
     parser.set_defaults(func=_main)
