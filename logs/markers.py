@@ -127,8 +127,8 @@ def _marker(stamp_ns: int, frame_id: str, namespace: str, marker_id: int, primit
         lifetime=_Duration(sec=0, nanosec=0), frame_locked=True, points=[], colors=[], texture_resource="",
         texture=_CompressedImage(header=_Header(stamp=_Time(sec=0, nanosec=0), frame_id=""), format="",
                                  data=np.zeros(0, dtype=np.uint8)),
-        uv_coordinates=[], text="", mesh_resource="", mesh_file=_MeshFile(filename="", data=np.zeros(0, dtype=np.uint8)),
-        mesh_use_embedded_materials=False)
+        uv_coordinates=[], text="", mesh_resource="",
+        mesh_file=_MeshFile(filename="", data=np.zeros(0, dtype=np.uint8)), mesh_use_embedded_materials=False)
 
 
 class SceneMarkers:

@@ -2,10 +2,10 @@
 
 A bag folder is either a segmented bag written by :class:`logs.recorder.BagRecorder` (``segment_NNNN/`` folders)
 or a single rosbag2 folder (one segment on its own). The run metadata comes from ``metadata.yaml`` ``custom_data``
-or, when a conversion dropped that, from the ``/emdb/run_metadata`` topic. A segment folder without ``metadata.yaml`` was still open when
-its process died; it is listed in :attr:`BagInfo.incomplete` and not read. Everything else that is wrong (a missing
-path, a truncated or corrupt storage file, a foreign bag without e-MDB metadata, counts that disagree with the
-metadata) raises :class:`BagError` naming the file and the problem.
+or, when a conversion dropped that, from the ``/emdb/run_metadata`` topic. A segment folder without
+``metadata.yaml`` was still open when its process died; it is listed in :attr:`BagInfo.incomplete` and not read.
+Everything else that is wrong (a missing path, a truncated or corrupt storage file, a foreign bag without e-MDB
+metadata, counts that disagree with the metadata) raises :class:`BagError` naming the file and the problem.
 """
 
 from __future__ import annotations
@@ -187,7 +187,8 @@ def _topic_metadata(reader: AnyReader, folder: Path, foreign: bool) -> RunMetada
     """
     conns = [c for c in reader.connections if c.topic == RUN_METADATA]
     for conn, _, raw in reader.messages(connections=conns) if conns else ():
-        return RunMetadata.from_json(reader.deserialize(raw, conn.msgtype).data, folder)
+        message: Any = reader.deserialize(raw, conn.msgtype)
+        return RunMetadata.from_json(str(message.data), folder)
     if foreign:
         return RunMetadata(condition="", seed=0, world=FOREIGN_WORLD)
     return RunMetadata.from_custom_data(None, folder)

@@ -39,7 +39,8 @@ def axis_angle_matrix(axis: Matrix, angle_rad: float) -> Matrix:
     """Returns the 3x3 rotation by ``angle_rad`` about the unit vector ``axis`` (Rodrigues)."""
     x, y, z = axis
     k = np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
-    return np.eye(3) + np.sin(angle_rad) * k + (1.0 - np.cos(angle_rad)) * (k @ k)
+    rotation: Matrix = np.eye(3) + np.sin(angle_rad) * k + (1.0 - np.cos(angle_rad)) * (k @ k)
+    return rotation
 
 
 def homogeneous(rotation: Matrix, translation: npt.ArrayLike) -> Matrix:
@@ -66,8 +67,8 @@ def quat_xyzw(rotation: Matrix) -> Matrix:
     else:
         s = 2.0 * np.sqrt(1.0 + m[2, 2] - m[0, 0] - m[1, 1])
         q = np.array([(m[0, 2] + m[2, 0]) / s, (m[1, 2] + m[2, 1]) / s, 0.25 * s, (m[1, 0] - m[0, 1]) / s])
-    q = q / np.linalg.norm(q)
-    return q if q[3] >= 0.0 else -q
+    unit: Matrix = q / np.linalg.norm(q)
+    return unit if unit[3] >= 0.0 else -unit
 
 
 def quat_matrix(quat: npt.ArrayLike) -> Matrix:

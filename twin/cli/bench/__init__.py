@@ -82,9 +82,11 @@ def run_bench(config: BenchConfig) -> dict[str, Any]:
         for line in twin_summary_lines(results["twin"]):
             print(line)
     if config.logs:
+        from logs.recorder import RecorderConfig
         from twin.cli.bench.recording import bench_discrete_recording, bench_twin_recording
 
-        recordings = [bench_discrete_recording(), bench_twin_recording()]
+        recordings = [bench_discrete_recording(), bench_twin_recording(config=RecorderConfig(camera_rate_hz=0.0)),
+                      bench_twin_recording()]
         for recording in recordings:
             print(recording)
         results["logs"] = [vars(r) for r in recordings]

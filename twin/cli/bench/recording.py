@@ -206,13 +206,6 @@ def bench_frame_recording(seconds: float = 60.0, rate_hz: float = 30.0, fruits: 
     rng = np.random.default_rng(0)
     phases = rng.uniform(0, 2 * np.pi, size=(len(bodies), 3))
 
-    @dataclass(frozen=True)
-    class _Frame:
-        time_s: float
-        joint_names: tuple[str, ...]
-        joint_positions: np.ndarray
-        poses: dict[str, tuple[np.ndarray, np.ndarray]]
-
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bag"
         recorder = BagRecorder(path, RecorderConfig(storage=storage, joint_rate_hz=rate_hz))
@@ -225,7 +218,7 @@ def bench_frame_recording(seconds: float = 60.0, rate_hz: float = 30.0, fruits: 
             xyz = 0.5 * np.sin(0.3 * t + phases)
             poses = {name: (xyz[i], np.array([0.0, 0.0, math.sin(t / 4), math.cos(t / 4)]))
                      for i, name in enumerate(bodies)}
-            frames.append(_Frame(t, joints, positions, poses))
+            frames.append(twin_scene.SceneFrame(t, joints, positions, poses))
         start = time.perf_counter()
         for frame in frames:
             recorder.on_frame(frame)

@@ -1,0 +1,64 @@
+"""The shipped Foxglove layout names only recorded topics and fields, and every panel it places exists."""
+
+from __future__ import annotations
+
+import json
+import re
+from pathlib import Path
+from typing import Any
+
+from logs import topics
+from logs.types import bag_typestore
+
+LAYOUT = Path(__file__).resolve().parents[2] / "ros" / "foxglove" / "emdb_twin_layout.json"
+
+
+def _panels(node: Any) -> list[str]:
+    if isinstance(node, str):
+        return [node]
+    return _panels(node["first"]) + _panels(node["second"])
+
+
+def _strings(value: Any) -> list[str]:
+    if isinstance(value, str):
+        return [value]
+    if isinstance(value, dict):
+        return [s for k, v in value.items() for s in (*_strings(k), *_strings(v))]
+    if isinstance(value, list):
+        return [s for v in value for s in _strings(v)]
+    return []
+
+
+def _field_type(msgtype: str, field: str) -> str:
+    fields = dict(bag_typestore().fielddefs[msgtype][1])
+    assert field in fields, f"{msgtype} has no field {field!r}"
+    kind, detail = fields[field]
+    node = detail[0] if kind.name in {"ARRAY", "SEQUENCE"} else (kind, detail)
+    return node[1] if node[0].name == "NAME" else ""
+
+
+def test_layout_places_existing_panels_of_the_required_kinds() -> None:
+    layout = json.loads(LAYOUT.read_text(encoding="utf-8"))
+    placed = _panels(layout["layout"])
+    assert sorted(placed) == sorted(layout["configById"])
+    kinds = {panel.split("!")[0] for panel in placed}
+    assert kinds >= {"3D", "Image", "Plot", "RosOut"}
+
+
+def test_layout_names_only_recorded_topics_and_fields() -> None:
+    layout = json.loads(LAYOUT.read_text(encoding="utf-8"))
+    named = {s for s in _strings(layout["configById"]) if s.startswith("/")}
+    plot_paths = [p["value"] for panel, config in layout["configById"].items() if panel.startswith("Plot!")
+                  for p in config["paths"]]
+    assert plot_paths
+    for path in plot_paths:
+        topic, _, rest = path.partition(".")
+        assert topic in topics.ALL_TOPICS, path
+        msgtype = topics.ALL_TOPICS[topic]
+        for part in rest.split("."):
+            field = re.sub(r"\[\d+\]$", "", part)
+            msgtype = _field_type(msgtype, field) or msgtype
+    assert {p.partition(".")[0] for p in plot_paths} == {topics.TRIAL_END_TOPIC, topics.DRIVE_ACTIVATIONS}
+    topics_named = {s for s in named if "." not in s}
+    assert topics_named <= set(topics.ALL_TOPICS), topics_named - set(topics.ALL_TOPICS)
+    assert {topics.ROBOT_DESCRIPTION, topics.SCENE_MARKERS, topics.CAMERA_IMAGE, topics.ROSOUT} <= topics_named
