@@ -10,12 +10,16 @@ import numpy as np
 
 from twin.errors import ConfigError, check_int
 from twin.sim.bullet import pb
+from twin.sim.camera import HeadCamera, HeadCameraConfig
 from twin.sim.config import TwinConfig
 from twin.sim.embodied import EmbodiedWorld
+from twin.sim.robot_model import prepared_robot_urdf
 from twin.world.config import WorldConfig
 from twin.world.policies import check_policy
 from twin.world.task import Stage, iteration_for_stage
 
+#: The robot's head camera as a snapshot view (``--views head``).
+HEAD_VIEW: Final[str] = "head"
 #: Camera views: name -> (target xyz, distance m, yaw deg, pitch deg).
 VIEWS: Final[dict[str, tuple[tuple[float, float, float], float, float, float]]] = {
     "front": ((0.4, 0.0, 0.8), 2.0, 90.0, -30.0),
@@ -49,8 +53,8 @@ class SnapshotConfig:
 
     def __post_init__(self) -> None:
         for name in self.views:
-            if name not in VIEWS:
-                raise ConfigError(f"views: unknown view {name!r}; allowed: {', '.join(VIEWS)}")
+            if name not in VIEWS and name != HEAD_VIEW:
+                raise ConfigError(f"views: unknown view {name!r}; allowed: {', '.join([*VIEWS, HEAD_VIEW])}")
         for policy in self.policies:
             check_policy(policy)
         for name in ("width", "height"):
@@ -58,7 +62,14 @@ class SnapshotConfig:
 
 
 def render_view(world: EmbodiedWorld, view: str, width: int, height: int) -> np.ndarray:
-    """Renders ``view`` of the world's scene with TinyRenderer; returns an (height, width, 3) uint8 image."""
+    """Renders ``view`` of the world's scene with TinyRenderer; returns an (height, width, 3) uint8 image.
+
+    ``head`` is the robot's head camera (:mod:`twin.sim.camera`, the image a twin bag records).
+    """
+    if view == HEAD_VIEW:
+        urdf = prepared_robot_urdf(world.twin_config.cache_dir).read_text(encoding="utf-8")
+        camera = HeadCameraConfig(width_px=width, height_px=height)
+        return HeadCamera(world.scene, urdf, camera).render_rgb()
     target, distance, yaw, pitch = VIEWS[view]
     client = world.scene.client
     view_matrix = pb.computeViewMatrixFromYawPitchRoll(target, distance, yaw, pitch, 0.0, 2, physicsClientId=client)
