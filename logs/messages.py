@@ -179,20 +179,28 @@ def joint_state_msg(frame: FrameLike, stamp_ns: int) -> Any:
                        effort=effort if effort.size == count else _EMPTY)
 
 
-def transform_stamped(stamp_ns: int, parent: str, child: str, position: Any, quat_xyzw: Any) -> Any:
-    """Returns a ``geometry_msgs/TransformStamped`` parent -> child."""
+def transform_stamped(stamp_ns: int, parent: str, child: str, position: Any, quat_xyzw: Any,
+                      stamp_header: Any = None) -> Any:
+    """Returns a ``geometry_msgs/TransformStamped`` parent -> child (``stamp_header`` reuses a built header)."""
+    x, y, z = position.tolist() if isinstance(position, np.ndarray) else position
+    qx, qy, qz, qw = quat_xyzw.tolist() if isinstance(quat_xyzw, np.ndarray) else quat_xyzw
     return _TransformStamped(
-        header=header(stamp_ns, parent), child_frame_id=child,
-        transform=_Transform(
-            translation=_Vector3(x=float(position[0]), y=float(position[1]), z=float(position[2])),
-            rotation=_Quaternion(x=float(quat_xyzw[0]), y=float(quat_xyzw[1]), z=float(quat_xyzw[2]),
-                                 w=float(quat_xyzw[3]))))
+        header=stamp_header if stamp_header is not None else header(stamp_ns, parent), child_frame_id=child,
+        transform=_Transform(translation=_Vector3(x=x, y=y, z=z), rotation=_Quaternion(x=qx, y=qy, z=qz, w=qw)))
 
 
 def tf_message(stamp_ns: int, transforms: list[Transform]) -> Any:
-    """Returns the ``tf2_msgs/TFMessage`` of parent -> child transforms."""
-    return _TFMessage(transforms=[transform_stamped(stamp_ns, t.parent, t.child, t.translation, t.rotation_xyzw)
-                                  for t in transforms])
+    """Returns the ``tf2_msgs/TFMessage`` of parent -> child transforms (one header per parent frame)."""
+    headers: dict[str, Any] = {}
+    sec, nanosec = divmod(stamp_ns, 1_000_000_000)
+    stamp = _Time(sec=sec, nanosec=nanosec)
+    out = []
+    for t in transforms:
+        stamp_header = headers.get(t.parent)
+        if stamp_header is None:
+            stamp_header = headers[t.parent] = _Header(stamp=stamp, frame_id=t.parent)
+        out.append(transform_stamped(stamp_ns, t.parent, t.child, t.translation, t.rotation_xyzw, stamp_header))
+    return _TFMessage(transforms=out)
 
 
 def world_transforms(frame: FrameLike, names: list[str]) -> list[Transform]:

@@ -85,7 +85,9 @@ class RecorderConfig:
         joint_rate_hz: rate of ``/joint_states``, ``/tf`` and ``/clock`` on the twin.
         iteration_period_s: seconds per iteration of the synthetic clock of discrete-world runs.
         bag_version: rosbag2 metadata version, 8 (Humble and later can read it) or 9 (Jazzy and later).
-        camera_rate_hz: head camera images per second of simulated time on the twin (0: no camera).
+        camera_rate_hz: head camera images per second of simulated time on the twin (0: no camera). The default
+            (one image per 10 s) keeps the real-time factor's drop within 25 %: an image costs about 0.13-0.16 s
+            of TinyRenderer time on this 2-core machine (docs/benchmarks.md).
         marker_period_s: ``/scene/markers`` is repeated in full at least this often (bag time), besides every
             change of the scene.
     """
@@ -97,7 +99,7 @@ class RecorderConfig:
     joint_rate_hz: float = 30.0
     iteration_period_s: float = 1.0
     bag_version: int = 8
-    camera_rate_hz: float = 2.0
+    camera_rate_hz: float = 0.1
     marker_period_s: float = 10.0
 
     def __post_init__(self) -> None:

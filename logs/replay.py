@@ -252,8 +252,9 @@ def replay_bag(config: ReplayConfig, sleep: Callable[[float], None] = time.sleep
     scene = _KinematicScene(config.gui)
     try:
         for frame in _frames(info):
-            if first_ns is None:
+            if first_ns is None:  # pacing starts at the first frame, after the scene is built
                 first_ns = next_render_ns = frame.stamp_ns
+                wall_start = time.perf_counter()
             if pace:
                 due_s = (frame.stamp_ns - first_ns) / 1e9 / config.speed
                 ahead_s = due_s - (time.perf_counter() - wall_start)

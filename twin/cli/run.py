@@ -48,7 +48,7 @@ class RunCommandConfig:
     bag_storage: str = "mcap"
     bag_segment_trials: int = 10
     bag_version: int = 8
-    camera_rate_hz: float = 0.25
+    camera_rate_hz: float = 0.1
 
     @property
     def spec(self) -> RunSpec:

@@ -21,6 +21,8 @@ from twin.errors import TwinError
 
 MOVING_TYPES: Final[frozenset[str]] = frozenset({"revolute", "continuous", "prismatic"})
 Matrix = npt.NDArray[np.float64]
+#: A 3- or 4-vector as an array or a tuple of floats.
+Vector = Matrix | tuple[float, ...]
 
 
 class UrdfTreeError(TwinError):
@@ -84,13 +86,14 @@ def pose_matrix(position: npt.ArrayLike, quat: npt.ArrayLike) -> Matrix:
     return homogeneous(quat_matrix(quat), position)
 
 
-def _quat_multiply(a: Matrix, b: tuple[float, float, float, float]) -> Matrix:
+def _quat_multiply(a: tuple[float, float, float, float],
+                   b: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
     """Returns the Hamilton product ``a * b`` of quaternions (x, y, z, w), with w >= 0."""
-    ax, ay, az, aw = float(a[0]), float(a[1]), float(a[2]), float(a[3])
+    ax, ay, az, aw = a
     bx, by, bz, bw = b
-    q = np.array([aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
-                  aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz])
-    return q if q[3] >= 0.0 else -q
+    x, y = aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx
+    z, w = aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz
+    return (x, y, z, w) if w >= 0.0 else (-x, -y, -z, -w)
 
 
 def _floats(text: str | None, default: tuple[float, float, float]) -> tuple[float, float, float]:
@@ -132,12 +135,12 @@ class TreeJoint:
 
 @dataclass(frozen=True)
 class Transform:
-    """A parent -> child transform as ``/tf`` carries it."""
+    """A parent -> child transform as ``/tf`` carries it (translation m, rotation quaternion x, y, z, w)."""
 
     parent: str
     child: str
-    translation: Matrix
-    rotation_xyzw: Matrix
+    translation: Vector
+    rotation_xyzw: Vector
 
 
 def as_transform(parent: str, child: str, matrix: Matrix) -> Transform:
@@ -214,26 +217,32 @@ class TfTree:
         faster, since it runs on every recorded frame).
         """
         out = []
-        for joint, origin_t, origin_r, origin_q in self._moving_parts:
+        for joint, origin_t, origin_r, origin_q, axis in self._moving_parts:
             if joint.name not in positions:
                 continue
             q = positions[joint.name]
             if joint.kind == "prismatic":
-                translation, rotation = origin_t + origin_r @ (joint.axis * q), origin_q
+                translation: Vector = origin_t + origin_r @ (joint.axis * q)
+                rotation: Vector = origin_q
             else:
-                half = 0.5 * q
-                sin_half = math.sin(half)
-                rotation = _quat_multiply(origin_q, (joint.axis[0] * sin_half, joint.axis[1] * sin_half,
-                                                     joint.axis[2] * sin_half, math.cos(half)))
+                sin_half = math.sin(0.5 * q)
+                rotation = _quat_multiply(origin_q, (axis[0] * sin_half, axis[1] * sin_half, axis[2] * sin_half,
+                                                     math.cos(0.5 * q)))
                 translation = origin_t
             out.append(Transform(joint.parent, joint.child, translation, rotation))
         return out
 
     @cached_property
-    def _moving_parts(self) -> list[tuple[TreeJoint, Matrix, Matrix, Matrix]]:
-        """Each moving joint with its origin's translation, rotation and quaternion (computed once)."""
-        return [(j, j.origin[:3, 3].copy(), j.origin[:3, :3].copy(), quat_xyzw(j.origin[:3, :3]))
-                for j in self.moving]
+    def _moving_parts(self) -> list[tuple[TreeJoint, tuple[float, float, float], Matrix,
+                                          tuple[float, float, float, float], tuple[float, float, float]]]:
+        """Each moving joint with its origin's translation, rotation and quaternion and its axis (computed once)."""
+        parts = []
+        for j in self.moving:
+            tx, ty, tz = (float(v) for v in j.origin[:3, 3])
+            qx, qy, qz, qw = (float(v) for v in quat_xyzw(j.origin[:3, :3]))
+            ax, ay, az = (float(v) for v in j.axis)
+            parts.append((j, (tx, ty, tz), j.origin[:3, :3].copy(), (qx, qy, qz, qw), (ax, ay, az)))
+        return parts
 
     def link_poses(self, positions: Mapping[str, float], root_pose: Matrix | None = None) -> dict[str, Matrix]:
         """Returns every link's 4x4 pose in the root's parent frame (moving joints absent from ``positions`` at 0).
