@@ -1,11 +1,11 @@
 """Reading e-MDB bags: every closed segment of a bag folder, its topics, counts, duration and run metadata.
 
-A bag folder is either a segmented bag written by :class:`logs.recorder.BagRecorder` (``segment_NNNN/`` folders)
-or a single rosbag2 folder (one segment on its own). The run metadata comes from ``metadata.yaml`` ``custom_data``
-or, when a conversion dropped that, from the ``/emdb/run_metadata`` topic. A segment folder without
-``metadata.yaml`` was still open when its process died; it is listed in :attr:`BagInfo.incomplete` and not read.
-Everything else that is wrong (a missing path, a truncated or corrupt storage file, a foreign bag without e-MDB
-metadata, counts that disagree with the metadata) raises :class:`BagError` naming the file and the problem.
+A bag folder is either a segmented bag written by :class:`logs.recorder.BagRecorder` (``segment_NNNN/`` folders) or a
+single rosbag2 folder (one segment on its own). The run metadata comes from ``metadata.yaml`` ``custom_data`` or, when a
+conversion dropped that, from the MCAP ``emdb.run`` Metadata record or the ``/emdb/run_metadata`` topic. A segment
+folder without ``metadata.yaml`` was still open when its process died; it is listed in :attr:`BagInfo.incomplete` and
+not read. Everything else that is wrong (a missing path, a truncated or corrupt storage file, a foreign bag without
+e-MDB metadata, counts that disagree with the metadata) raises :class:`BagError` naming the file and the problem.
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ from ruamel.yaml import YAML
 from ruamel.yaml.error import YAMLError
 
 from logs.bagmeta import BagError, RunMetadata
-from logs.recorder import SEGMENT_PREFIX
+from logs.mcap_metadata import read_metadata
+from logs.recorder import MCAP_METADATA_NAME, SEGMENT_PREFIX
 from logs.topics import RUN_METADATA
 
 #: What rosbags and the storage libraries under it (sqlite3, zstd, struct parsing) raise on unreadable files:
@@ -175,6 +176,15 @@ def _custom_data(folder: Path) -> dict[str, str] | None:
     return data
 
 
+def _mcap_metadata(path: Path) -> dict[str, str] | None:
+    """Returns the ``emdb.run`` MCAP Metadata record of ``path`` (None when absent or unreadable here; a broken
+    file is reported by the storage reader)."""
+    try:
+        return read_metadata(path, MCAP_METADATA_NAME)
+    except (BagError, struct.error, UnicodeDecodeError, IndexError):
+        return None
+
+
 #: World name of the placeholder metadata of a foreign bag (one this package did not write).
 FOREIGN_WORLD = "foreign"
 
@@ -208,6 +218,9 @@ def read_segment_info(folder: Path, foreign: bool = False) -> SegmentInfo:
     custom = _custom_data(folder)
     reader = _open_reader(folder)
     try:
+        if not custom or "emdb.format" not in custom:
+            custom = next((found for mcap in sorted(folder.glob("*.mcap"))
+                           if (found := _mcap_metadata(mcap)) is not None), None)
         metadata = (RunMetadata.from_custom_data(custom, folder) if custom and "emdb.format" in custom
                     else _topic_metadata(reader, folder, foreign))
         topic_infos = {name: TopicInfo(name, info.msgtype or "", info.msgcount)

@@ -2,24 +2,25 @@
 
 Layout: ``<bag>/segment_0000/``, ``<bag>/segment_0001/``, ... each a complete rosbag2 folder (metadata version 8 by
 default, which ROS 2 Humble and later read; 9 on request) with its own ``metadata.yaml`` (run metadata in
-``custom_data`` and on the latched ``/emdb/run_metadata`` topic, see :mod:`logs.bagmeta`), so every closed segment
-reads back on its own. A new segment starts after every ``segment_trials`` trials or ``segment_seconds`` of bag time,
-whichever comes first; a process killed mid-run loses only the open segment (rosbags writes ``metadata.yaml`` and the
-MCAP summary on close). Each segment starts with ``/robot_description``, ``/tf_static`` and the run metadata
-(offered transient local, depth 1) and a full ``/scene/markers`` array, so it is self-contained in ROS 2 viewers.
+``custom_data``, in an MCAP Metadata record ``emdb.run`` and on the latched ``/emdb/run_metadata`` topic, see
+:mod:`logs.bagmeta`), so every closed segment reads back on its own. A new segment starts after every ``segment_trials``
+trials or ``segment_seconds`` of bag time, whichever comes first; a process killed mid-run loses only the open segment
+(rosbags writes ``metadata.yaml`` and the MCAP summary on close). Each segment starts with ``/robot_description``,
+``/tf_static`` and the run metadata (offered transient local, depth 1) and a full ``/scene/markers`` array, so it is
+self-contained in ROS 2 viewers.
 
-TF (as ``robot_state_publisher`` would publish it from the URDF on ``/robot_description``): ``world ->
-base_footprint``, every moving joint parent -> child, fruits and the scale on ``/tf``; every fixed joint and the
-fixtures that never move (table, baskets, button) on ``/tf_static``. See docs/viewing.md.
+TF (as ``robot_state_publisher`` would publish it from the URDF on ``/robot_description``): ``world -> base_footprint``,
+every moving joint parent -> child, fruits and the scale on ``/tf``; every fixed joint and the fixtures that never move
+(table, baskets, button) on ``/tf_static``. See docs/viewing.md.
 
-Clock: on the twin, stamps are the physics simulation time of the latest frame (cognitive messages carry the time of
-the last frame before them); on the discrete world, iteration ``k`` is stamped ``k * iteration_period_s`` (1 s by
-default) and runs record only the cognitive topics.
+Clock: on the twin, stamps are the physics simulation time of the latest frame (cognitive messages carry the time of the
+last frame before them); on the discrete world, iteration ``k`` is stamped ``k * iteration_period_s`` (1 s by default)
+and runs record only the cognitive topics.
 
 The recorder never changes the run: it reads records, copies what it writes, draws no random numbers and keeps no
 reference to the run's arrays. Physics frames that arrive before ``on_run_start`` (the world's first reset happens
-before the runner announces the run) are held, as built messages, and written when the run starts; other events
-before ``on_run_start`` and all events after ``close`` are ignored.
+before the runner announces the run) are held, as built messages, and written when the run starts; other events before
+``on_run_start`` and all events after ``close`` are ignored.
 """
 
 from __future__ import annotations
@@ -37,6 +38,7 @@ from logs import messages, topics
 from logs.bagmeta import CLOCK_SIMULATED, CLOCK_SYNTHETIC, BagError, RunMetadata
 from logs.errors import LogsConfigError, check_flag, check_int, check_number
 from logs.markers import SceneMarkers, SceneModel
+from logs.mcap_metadata import add_metadata
 from logs.messages import FrameLike
 from logs.types import bag_typestore
 from twin.sim.tftree import TfTree
@@ -53,6 +55,8 @@ SEGMENT_PREFIX: Final[str] = "segment_"
 MAX_EARLY_FRAMES: Final[int] = 10_000
 #: rosbag2 metadata versions the recorder writes: 8 (read by Humble and later) and 9 (Jazzy and later).
 BAG_VERSIONS: Final[tuple[int, ...]] = (8, 9)
+#: Name of the MCAP Metadata record holding the run metadata (the ``custom_data`` map).
+MCAP_METADATA_NAME: Final[str] = "emdb.run"
 #: Fixtures that never move: published once per segment on ``/tf_static`` (the scale moves between trials).
 STATIC_FIXTURES: Final[tuple[str, ...]] = ("table", "basket_accept", "basket_reject", "button")
 _INFINITE = QosTime(sec=2147483647, nsec=4294967295)
@@ -145,9 +149,12 @@ class _Segment:
         self.writer.write(conn, stamp_ns, store.serialize_cdr(msg, msgtype))
 
     def close(self, metadata: RunMetadata) -> None:
-        for key, value in metadata.to_custom_data().items():
+        data = metadata.to_custom_data()
+        for key, value in data.items():
             self.writer.set_custom_data(key, value)
         self.writer.close()
+        for mcap in self.path.glob("*.mcap"):
+            add_metadata(mcap, MCAP_METADATA_NAME, data)
 
 
 class BagRecorder:

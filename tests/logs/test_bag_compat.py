@@ -161,3 +161,27 @@ def test_rosbags_convert_to_ros1_and_back_and_to_sqlite3_keeps_messages_and_run_
         meta, listing = _content(converted)
         assert meta == original_meta  # from /emdb/run_metadata, since custom_data did not survive
         assert sorted(listing) == sorted(original)
+
+
+def test_run_metadata_is_an_mcap_metadata_record_the_mcap_reader_finds(tmp_path: Path) -> None:
+    from mcap.reader import make_reader
+
+    from logs.reader import read_segment_info
+
+    _record(tmp_path / "bag")
+    segment = tmp_path / "bag" / "segment_0000"
+    [mcap_file] = segment.glob("*.mcap")
+    with mcap_file.open("rb") as stream:
+        reader = make_reader(stream)
+        records = {m.name: dict(m.metadata) for m in reader.iter_metadata()}
+        summary = reader.get_summary()
+        assert summary is not None and summary.statistics is not None
+        assert summary.statistics.metadata_count == len(records) == 2  # rosbags' own and the run's
+        messages = sum(1 for _ in reader.iter_messages())
+    assert records["emdb.run"] == _metadata(segment)["custom_data"]
+    assert messages == open_bag(tmp_path / "bag").message_count
+    # with custom_data gone from metadata.yaml, the record is where the reader finds the run metadata
+    yaml_path = segment / "metadata.yaml"
+    text = yaml_path.read_text(encoding="utf-8").replace("emdb.format", "other.format")
+    yaml_path.write_text(text, encoding="utf-8")
+    assert read_segment_info(segment).metadata.seed == 7
