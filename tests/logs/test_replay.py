@@ -113,3 +113,54 @@ def test_discrete_bag_cannot_be_replayed_and_bad_options_are_refused(tmp_path: P
         ReplayConfig(tmp_path / "bag", speed=0)
     with pytest.raises(LogsConfigError, match="only animated GIF"):
         ReplayConfig(tmp_path / "bag", video=tmp_path / "x.mp4")
+
+
+def test_a_foreign_bag_with_tiago_joint_states_replays(tmp_path: Path) -> None:
+    """A bag this package did not write (no run metadata; extra joints a real TIAGo++ has) still replays."""
+    from rosbags.rosbag2 import Writer
+    from rosbags.typesys import Stores, get_typestore
+
+    store = get_typestore(Stores.ROS2_HUMBLE)
+    JointState, Header, Time = (store.types[t] for t in (  # noqa: N806
+        "sensor_msgs/msg/JointState", "std_msgs/msg/Header", "builtin_interfaces/msg/Time"))
+    names = ["wheel_left_joint", "arm_left_2_joint", "head_2_joint"]
+    with Writer(tmp_path / "robot", version=8) as writer:
+        conn = writer.add_connection("/joint_states", "sensor_msgs/msg/JointState", typestore=store)
+        for k in range(5):
+            msg = JointState(header=Header(stamp=Time(sec=k, nanosec=0), frame_id=""), name=names,
+                             position=np.array([3.0, 0.1 * k, -0.2]), velocity=np.zeros(3), effort=np.zeros(3))
+            writer.write(conn, k * 10**9, store.serialize_cdr(msg, "sensor_msgs/msg/JointState"))
+    with pytest.raises(BagError, match="not an e-MDB bag"):
+        open_bag(tmp_path / "robot")
+    summary = replay_bag(ReplayConfig(tmp_path / "robot", speed=1000.0), sleep=lambda _: None)
+    assert summary.frames_applied == 5 and summary.bag_duration_s == pytest.approx(4.0)
+
+
+def test_replayed_fruits_take_their_recorded_shape_and_size(tmp_path: Path) -> None:
+    from logs.attach import twin_scene_model
+    from twin.sim.config import TwinConfig
+    from twin.sim.scene import fruit_spec
+
+    class _World:
+        twin_config = TwinConfig()
+
+    banana = fruit_spec("cylinder", 0.062, 900.0)
+    recorder = BagRecorder(tmp_path / "bag")
+    recorder.use_simulated_clock(STAND_IN_URDF, twin_scene_model(_World()))
+    recorder.on_run_start(run_start("twin"))
+    for k in range(3):
+        poses = {"fruit_0": (np.array([0.6, 0.1, 0.8]), np.array([0.0, 0.0, 0.0, 1.0]))}
+        recorder.on_frame(Frame(time_s=k * PERIOD_S, joint_names=(), joint_positions=np.zeros(0), poses=poses,
+                                fruits={"fruit_0": (5, banana)}))
+    recorder.on_run_end()
+    scene = _KinematicScene(gui=False)
+    try:
+        for frame in _frames(open_bag(tmp_path / "bag")):
+            scene.apply(frame)
+        body, spec = scene._fruit_bodies["fruit_0"]
+        assert (spec.shape, spec.size_m) == ("cylinder", pytest.approx(0.062))
+        [visual] = pb.getVisualShapeData(body, physicsClientId=scene.scene.client)
+        assert visual[2] == pb.GEOM_CYLINDER
+        assert visual[3][0] == pytest.approx(banana.height_m) and visual[3][1] == pytest.approx(0.031)
+    finally:
+        scene.close()
