@@ -11,6 +11,7 @@ from __future__ import annotations
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import pytest
 from ruamel.yaml import YAML
@@ -37,9 +38,10 @@ def _record(path: Path, storage: str = "mcap", version: int = 8) -> None:
     recorder.on_run_end()
 
 
-def _metadata(segment: Path) -> dict:
+def _metadata(segment: Path) -> dict[str, Any]:
     document = YAML(typ="safe").load((segment / "metadata.yaml").read_text(encoding="utf-8"))
-    return document["rosbag2_bagfile_information"]
+    info: dict[str, Any] = document["rosbag2_bagfile_information"]
+    return info
 
 
 def _is_int(value: object) -> bool:
@@ -50,7 +52,7 @@ def _check_duration(value: object, key: str) -> None:
     assert isinstance(value, dict) and set(value) == {key} and _is_int(value[key]), value
 
 
-def _check_qos_list(profiles: object, yaml_ints: bool) -> list[dict]:
+def _check_qos_list(profiles: object, yaml_ints: bool) -> list[dict[str, Any]]:
     assert isinstance(profiles, list) and profiles, profiles
     for qos in profiles:
         assert set(qos) == QOS_KEYS
@@ -131,7 +133,7 @@ def _convert(src: Path, dst: Path) -> None:
     assert done.returncode == 0, done.stderr
 
 
-def _content(path: Path) -> tuple[dict, list[tuple[str, int, str]]]:
+def _content(path: Path) -> tuple[dict[str, Any], list[tuple[str, int, str]]]:
     info = open_bag(path)
     listing = []
     for message in iter_messages(info):

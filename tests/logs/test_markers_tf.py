@@ -43,6 +43,7 @@ def test_markers_track_fruits_verdict_and_light() -> None:
     apple = fruit_spec("sphere", 0.07, 900.0)
     banana = fruit_spec("cylinder", 0.05, 900.0)
     first = markers.update(_Frame({"fruit_0": (6, apple), "fruit_1": (7, banana)}), 0)
+    assert first is not None
     assert first.markers[0].action == DELETEALL
     fruits = {m.header.frame_id: m for m in first.markers if m.ns == FRUIT_NAMESPACE}
     assert (fruits["fruit_0"].type, fruits["fruit_0"].scale.x) == (SPHERE, pytest.approx(0.07))
@@ -50,6 +51,7 @@ def test_markers_track_fruits_verdict_and_light() -> None:
     assert markers.update(_Frame({"fruit_0": (6, apple), "fruit_1": (7, banana)}), 10**8) is None  # nothing new
     # fruit_1 leaves, the verdict turns valid and the light goes on
     second = markers.update(_Frame({"fruit_0": (6, apple)}, button_light=True, scale_state=SCALE_VALID), 2 * 10**8)
+    assert second is not None
     deleted = [m for m in second.markers if m.action == DELETE]
     assert [(m.ns, m.id) for m in deleted] == [(FRUIT_NAMESPACE, fruits["fruit_1"].id)]
     plate = next(m for m in second.markers if m.ns == "scale" and m.id == 0)
@@ -57,6 +59,7 @@ def test_markers_track_fruits_verdict_and_light() -> None:
     light = [m for m in second.markers if m.ns == "button" and m.type == SPHERE]
     assert [(m.color.r, m.color.g) for m in light] == [(pytest.approx(1.0), pytest.approx(0.85))]
     third = markers.update(_Frame({"fruit_0": (6, banana)}, scale_state=SCALE_INVALID), 3 * 10**8)
+    assert third is not None
     # a new fruit under a reused name and body gets a new id
     [new] = [m for m in third.markers if m.ns == FRUIT_NAMESPACE and m.action == ADD]
     assert new.id not in {m.id for m in fruits.values()} and new.type == CYLINDER

@@ -158,7 +158,7 @@ def test_replayed_fruits_take_their_recorded_shape_and_size(tmp_path: Path) -> N
         for frame in _frames(open_bag(tmp_path / "bag")):
             scene.apply(frame)
         body, spec = scene._fruit_bodies["fruit_0"]
-        assert (spec.shape, spec.size_m) == ("cylinder", pytest.approx(0.062))
+        assert spec.shape == "cylinder" and spec.size_m == pytest.approx(0.062)
         [visual] = pb.getVisualShapeData(body, physicsClientId=scene.scene.client)
         assert visual[2] == pb.GEOM_CYLINDER
         assert visual[3][0] == pytest.approx(banana.height_m) and visual[3][1] == pytest.approx(0.031)

@@ -30,11 +30,11 @@ def _strings(value: Any) -> list[str]:
 
 
 def _field_type(msgtype: str, field: str) -> str:
-    fields = dict(bag_typestore().fielddefs[msgtype][1])
+    fields: dict[str, Any] = dict(bag_typestore().fielddefs[msgtype][1])
     assert field in fields, f"{msgtype} has no field {field!r}"
     kind, detail = fields[field]
     node = detail[0] if kind.name in {"ARRAY", "SEQUENCE"} else (kind, detail)
-    return node[1] if node[0].name == "NAME" else ""
+    return str(node[1]) if node[0].name == "NAME" else ""
 
 
 def test_layout_places_existing_panels_of_the_required_kinds() -> None:
