@@ -225,12 +225,14 @@ class _KinematicScene:
         pb.disconnect(physicsClientId=self.scene.client)
 
 
-def replay_bag(config: ReplayConfig, sleep: Callable[[float], None] = time.sleep) -> ReplaySummary:
+def replay_bag(config: ReplayConfig, sleep: Callable[[float], None] = time.sleep,
+               clock: Callable[[], float] = time.perf_counter) -> ReplaySummary:
     """Plays the bag's physics frames back kinematically; renders frames and a GIF when asked.
 
     Args:
         config: what to play and how.
         sleep: the pacing sleep (injected so tests need not wait).
+        clock: the wall clock of the pacing, in seconds (injected so tests do not depend on the machine's load).
 
     Raises:
         BagError: the bag cannot be read or holds no ``/joint_states`` (not a twin run).
@@ -248,16 +250,16 @@ def replay_bag(config: ReplayConfig, sleep: Callable[[float], None] = time.sleep
     applied = rendered = 0
     first_ns: int | None = None
     next_render_ns = 0
-    wall_start = time.perf_counter()
+    wall_start = clock()
     scene = _KinematicScene(config.gui)
     try:
         for frame in _frames(info):
             if first_ns is None:  # pacing starts at the first frame, after the scene is built
                 first_ns = next_render_ns = frame.stamp_ns
-                wall_start = time.perf_counter()
+                wall_start = clock()
             if pace:
                 due_s = (frame.stamp_ns - first_ns) / 1e9 / config.speed
-                ahead_s = due_s - (time.perf_counter() - wall_start)
+                ahead_s = due_s - (clock() - wall_start)
                 if ahead_s > 0:
                     sleep(ahead_s)
             scene.apply(frame)

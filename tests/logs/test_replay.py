@@ -95,11 +95,10 @@ def test_frames_and_gif_are_rendered_headless(twin_bag: tuple[Path, tuple[str, .
 def test_paced_replay_follows_the_recorded_timing(twin_bag: tuple[Path, tuple[str, ...]]) -> None:
     path, _ = twin_bag
     requested: list[float] = []
-    summary = replay_bag(ReplayConfig(path, speed=2.0), sleep=requested.append)
+    summary = replay_bag(ReplayConfig(path, speed=2.0), sleep=requested.append, clock=lambda: 0.0)
     assert summary.frames_applied == FRAMES and summary.frames_rendered == 0
-    # the last frame is due at 1.95 s / 2; the fake sleep never waits, so the last request is nearly all of it
-    assert max(requested) == pytest.approx((FRAMES - 1) * PERIOD_S / 2.0, abs=0.5)
-    assert requested == sorted(requested)
+    # the fake clock never advances, so each frame asks to wait until its own stamp / 2 (the first is due now)
+    assert requested == pytest.approx([k * PERIOD_S / 2.0 for k in range(1, FRAMES)])
 
 
 def test_discrete_bag_cannot_be_replayed_and_bad_options_are_refused(tmp_path: Path) -> None:
