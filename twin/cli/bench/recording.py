@@ -106,6 +106,11 @@ class _Timed:
         with self._timing():
             self.recorder.on_frame(frame)
 
+    def on_camera_step(self, camera: Any, time_s: float) -> None:
+        """Renders, encodes and records one head-camera image (all of it timed: it is a cost of recording)."""
+        with self._timing():
+            self.recorder.on_image(camera.capture(time_s))
+
 
 def _bag_bytes(path: Path) -> int:
     return sum(p.stat().st_size for p in path.rglob("*") if p.suffix in {".mcap", ".db3"})
@@ -143,9 +148,11 @@ def bench_twin_recording(trials: int = 2, seed: int = 0, world_name: str = "twin
                          config: RecorderConfig | None = None) -> RecordingBench:
     """Runs the architecture on the PyBullet twin with a recorder attached to its frames; times the recorder."""
     from architecture.run import RunConfig, run, run_rng
-    from logs.attach import FrameSource
+    from logs.attach import FrameSource, attach_to_twin
     from twin.env.factory import make_world
-    from twin.sim.scene import robot_description
+    from twin.sim.camera import HeadCamera
+    from twin.sim.embodied import EmbodiedWorld
+    from twin.sim.robot_model import prepared_robot_urdf
     from twin.world.config import WorldConfig
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -154,18 +161,22 @@ def bench_twin_recording(trials: int = 2, seed: int = 0, world_name: str = "twin
                                world=world_name, world_config=WorldConfig().to_dict())
         rng = run_rng(seed)
         world = make_world(world_name, WorldConfig(), rng)
-        if not isinstance(world, FrameSource):
+        if not isinstance(world, FrameSource) or not isinstance(world, EmbodiedWorld):
             raise TypeError(f"world {world_name!r} reports no physics frames")
         recorder = BagRecorder(folder / "bag", config)
         timed = _Timed(recorder)
-        recorder.use_simulated_clock(robot_description())
-        world.add_frame_listener(timed.on_frame, recorder.config.joint_rate_hz)
+        attach_to_twin(recorder, world, timed.on_frame, camera=False)
+        if recorder.config.camera_rate_hz > 0:
+            head = HeadCamera(world.scene, prepared_robot_urdf().read_text(encoding="utf-8"))
+            world.driver.add_step_listener(lambda time_s: timed.on_camera_step(head, time_s),
+                                           recorder.config.camera_rate_hz)
         start = time.perf_counter()
         run(run_config, world, [timed], rng=rng)
         wall = time.perf_counter() - start
         world.close()
         return RecordingBench(f"twin run, {trials} trials, {recorder.config.storage}, "
-                              f"{recorder.config.joint_rate_hz:g} Hz frames", wall, timed.elapsed_s,
+                              f"{recorder.config.joint_rate_hz:g} Hz frames, camera "
+                              f"{recorder.config.camera_rate_hz:g} Hz", wall, timed.elapsed_s,
                               _sim_s(folder / "bag"), _bag_bytes(folder / "bag"), recorder.message_count)
 
 
@@ -195,13 +206,6 @@ def bench_frame_recording(seconds: float = 60.0, rate_hz: float = 30.0, fruits: 
     rng = np.random.default_rng(0)
     phases = rng.uniform(0, 2 * np.pi, size=(len(bodies), 3))
 
-    @dataclass(frozen=True)
-    class _Frame:
-        time_s: float
-        joint_names: tuple[str, ...]
-        joint_positions: np.ndarray
-        poses: dict[str, tuple[np.ndarray, np.ndarray]]
-
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bag"
         recorder = BagRecorder(path, RecorderConfig(storage=storage, joint_rate_hz=rate_hz))
@@ -214,7 +218,7 @@ def bench_frame_recording(seconds: float = 60.0, rate_hz: float = 30.0, fruits: 
             xyz = 0.5 * np.sin(0.3 * t + phases)
             poses = {name: (xyz[i], np.array([0.0, 0.0, math.sin(t / 4), math.cos(t / 4)]))
                      for i, name in enumerate(bodies)}
-            frames.append(_Frame(t, joints, positions, poses))
+            frames.append(twin_scene.SceneFrame(t, joints, positions, poses))
         start = time.perf_counter()
         for frame in frames:
             recorder.on_frame(frame)
