@@ -211,8 +211,9 @@ class Agent:
         stage = int(world.stage)
         old_act = self.activations(self.perception)                                  # 2
         policies = self.policy_names()
+        learning = self.condition.learning
         selected = select_policy(policies, old_act, self.policies_to_test, self.threshold,   # 3
-                                 self.condition.learning.softmax_temperature, self.rng)
+                                 learning.softmax_temperature, self.rng, learning.policy_choice)
         events: list[MemoryEvent] = []
         old_x = self.perception
         ran, success, reason = self._execute(world, self.memory.get(selected, Policy), events)  # 4-5

@@ -27,9 +27,18 @@ PERCEPT_FIELDS: Final[tuple[str, ...]] = ("fruit_distance", "fruit_angle", "frui
 #: Binary channels whose rise by exactly 1 is an "effect" (one effect goal each).
 EFFECT_CHANNELS: Final[tuple[str, ...]] = ("scale_active", "fruit_in_left_hand", "fruit_in_right_hand",
                                            "button_light")
+#: Policy choice rules: ``softmax`` (the reference's, at ``softmax_temperature``) or ``argmax`` (the paper's text).
+POLICY_CHOICES: Final[tuple[str, ...]] = ("softmax", "argmax")
+#: Depth rules of the top-down limit: ``graph`` (goal depth in the graph) or ``name`` (the reference's name match).
+DEPTH_RULES: Final[tuple[str, ...]] = ("graph", "name")
 
 
 _check = Validator(ArchitectureConfigError)
+
+
+def _check_choice(name: str, value: object, allowed: tuple[str, ...]) -> None:
+    if value not in allowed:
+        raise ArchitectureConfigError(f"{name}={value!r}: expected one of {', '.join(allowed)}")
 
 
 @dataclass(frozen=True)
@@ -116,6 +125,9 @@ class InternalEffectanceConfig:
         threshold_delta: a sub-goal is rewarded when its P-node's activation rises by more than this (0.5).
         max_depth: P-nodes whose goal lies at this depth of the goal graph or deeper get no sub-goal (1 in the
             full condition: only P-nodes of root goals); None = no limit (top-down-only condition).
+        depth_rule: how the limit is judged when ``max_depth`` is set: ``graph`` (this project: the goal's depth
+            in the goal graph) or ``name`` (the reference's ``limit_depth``: only P-nodes of ``reach_pnode_*``
+            sub-goals are excluded, whatever their depth; ``max_depth`` then only switches the limit on).
     """
 
     enabled: bool = True
@@ -124,6 +136,7 @@ class InternalEffectanceConfig:
     policy_confidence: float = 0.5
     threshold_delta: float = 0.5
     max_depth: int | None = 1
+    depth_rule: str = "graph"
 
     def __post_init__(self) -> None:
         _check.flag("internal_effectance.enabled", self.enabled)
@@ -132,6 +145,7 @@ class InternalEffectanceConfig:
         _check.number("internal_effectance.policy_confidence", self.policy_confidence, 0.0, 1.0)
         _check.number("internal_effectance.threshold_delta", self.threshold_delta, 0.0, 1.0)
         _check.integer("internal_effectance.max_depth", self.max_depth, 1, none_allowed=True)
+        _check_choice("internal_effectance.depth_rule", self.depth_rule, DEPTH_RULES)
 
 
 @dataclass(frozen=True)
@@ -171,6 +185,8 @@ class LearningConfig:
     Attributes:
         activity_threshold: "active", "rewarded" and "candidate" all mean > this (0.01).
         softmax_temperature: policy selection temperature (0.3).
+        policy_choice: ``softmax`` (draw with probability softmax(activation / temperature), the reference) or
+            ``argmax`` (the highest activation wins, ties to the first in policy order; the paper's text).
         attenuation: activation factor per goal-to-goal hop (0.7).
         iterations_per_trial: the world is reset after this many iterations (20).
         change_tolerance: two perceptions differ when some component differs by more than this (0.01).
@@ -201,6 +217,7 @@ class LearningConfig:
     effect_base_activation: float = 0.5
     no_change_filter: bool = True
     world_model: str = "FRUIT_SHOP"
+    policy_choice: str = "softmax"
 
     def __post_init__(self) -> None:
         for name in ("activity_threshold", "attenuation", "change_tolerance", "goal_min_confidence",
@@ -211,6 +228,7 @@ class LearningConfig:
         for name in ("iterations_per_trial", "pnode_history", "goal_history"):
             _check.integer(f"learning.{name}", getattr(self, name), 1)
         _check.flag("learning.no_change_filter", self.no_change_filter)
+        _check_choice("learning.policy_choice", self.policy_choice, POLICY_CHOICES)
 
 
 @dataclass(frozen=True)
@@ -337,7 +355,12 @@ def load_condition(path: str | Path) -> ConditionConfig:
         raise ArchitectureConfigError(f"condition={str(source)!r}: not valid TOML ({error})") from None
     except OSError as error:
         raise ArchitectureConfigError(f"condition={str(source)!r}: cannot be read ({error.strerror})") from None
+    return condition_from_toml(data)
+
+
+def condition_from_toml(data: dict[str, Any]) -> ConditionConfig:
+    """Builds a condition from a TOML-style document, where ``internal_effectance.max_depth = -1`` means none."""
     internal = data.get("internal_effectance")
     if isinstance(internal, dict) and internal.get("max_depth") == -1:
-        internal["max_depth"] = None
+        data = {**data, "internal_effectance": {**internal, "max_depth": None}}
     return ConditionConfig.from_dict(data)

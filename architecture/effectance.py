@@ -22,6 +22,8 @@ from architecture.nodes import PNode
 from architecture.store_api import ClassStore
 
 TOP_DOWN = "top-down"
+#: Name prefix of the top-down sub-goals (``reach_pnode_<i>``); the reference's depth rule matches it.
+SUBGOAL_PREFIX = "reach_pnode_"
 EFFECT = "effect"
 
 
@@ -77,8 +79,12 @@ class InternalEffectance:
         """The P-node's success rate, or 0 if it has a sub-goal or its goal is at/below the depth limit."""
         if pnode.goal_linked:
             return 0.0
-        if self.config.max_depth is not None and memory.goal_depth(pnode.goal) >= self.config.max_depth:
-            return 0.0
+        if self.config.max_depth is not None:
+            if self.config.depth_rule == "name":
+                if pnode.goal.startswith(SUBGOAL_PREFIX):
+                    return 0.0
+            elif memory.goal_depth(pnode.goal) >= self.config.max_depth:
+                return 0.0
         return pnode.success_rate
 
     def _best(self, memory: LongTermMemory) -> tuple[PNode | None, float]:
@@ -99,7 +105,7 @@ class InternalEffectance:
         pnode, rate = self._best(memory)
         if pnode is None or rate <= self.config.policy_confidence:
             return None
-        goal = PNodeGoal(name=f"reach_pnode_{self.created}", origin=TOP_DOWN, inbound={pnode.goal: TOP_DOWN},
+        goal = PNodeGoal(name=f"{SUBGOAL_PREFIX}{self.created}", origin=TOP_DOWN, inbound={pnode.goal: TOP_DOWN},
                          pnode=pnode.name, threshold_delta=self.config.threshold_delta,
                          copied_confidence=pnode.success_rate, pnode_class=pnode.class_id)
         self.created += 1

@@ -16,15 +16,23 @@ def softmax_choice(candidates: Sequence[str], activations: Mapping[str, float], 
     return candidates[index]
 
 
+def argmax_choice(candidates: Sequence[str], activations: Mapping[str, float]) -> str:
+    """The candidate with the highest activation (the first in order on a tie); draws nothing."""
+    return max(candidates, key=lambda c: activations[c])
+
+
 def select_policy(policies: Sequence[str], activations: Mapping[str, float], to_test: Sequence[str],
-                  threshold: float, temperature: float, rng: np.random.Generator) -> str:
+                  threshold: float, temperature: float, rng: np.random.Generator, choice: str = "softmax") -> str:
     """Picks a policy among those above ``threshold`` that are still in ``to_test``.
 
-    With no candidate (never in the experiments: novelty is always active), a uniform choice from ``to_test``.
+    ``choice`` is ``softmax`` (:func:`softmax_choice`) or ``argmax`` (:func:`argmax_choice`). With no candidate
+    (never in the experiments: novelty is always active), a uniform choice from ``to_test``.
     """
     allowed = set(to_test)
     candidates = [p for p in policies if activations[p] > threshold and p in allowed]
     if not candidates:
         pool = [p for p in policies if p in allowed] or list(policies)
         return pool[int(rng.integers(len(pool)))]
+    if choice == "argmax":
+        return argmax_choice(candidates, activations)
     return softmax_choice(candidates, activations, temperature, rng)

@@ -9,6 +9,7 @@ from pathlib import Path
 from typing import Any
 
 from twin.cli.progress import Progress
+from twin.cli.study import add_executor_arguments
 from twin.experiment.report import CONDITION_ORDER, AnalysisConfig
 from twin.experiment.reproduce import ReproduceConfig, ReproduceOutcome, reproduce
 
@@ -17,7 +18,7 @@ def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
     """Converts the parsed arguments into a :class:`ReproduceConfig`."""
     analysis = dataclasses.replace(AnalysisConfig(), smoothing_window_trials=args.smoothing)
     return ReproduceConfig(out_dir=Path(args.out), seeds=args.seeds, jobs=args.jobs, trials=args.trials,
-                           conditions=tuple(args.conditions), analysis=analysis)
+                           conditions=tuple(args.conditions), ray_address=args.ray, analysis=analysis)
 
 
 def show_figure(path: Path) -> None:
@@ -63,7 +64,7 @@ def register(subparsers: Any) -> None:
                     "tables, the activation-area figure, summary.json and report.md into --out.")
     parser.add_argument("--out", default=str(defaults.out_dir), help="output folder (default: %(default)s)")
     parser.add_argument("--seeds", type=int, default=defaults.seeds, help="seeds per condition (default: 10)")
-    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: the core count)")
+    add_executor_arguments(parser)
     parser.add_argument("--trials", type=int, default=defaults.trials, help="trials per run (default: 750)")
     parser.add_argument("--conditions", nargs="+", choices=CONDITION_ORDER, default=list(defaults.conditions),
                         help="conditions to run (default: all three)")

@@ -1,27 +1,23 @@
 """``emdb reproduce``: the paper's experiment — 3 conditions × N seeds as one-thread processes, then the outputs.
 
-Each run is a separate process from a ``spawn`` pool (the child inherits the one-thread variables the CLI set and
-calls :func:`architecture.runtime.configure_process` at start). A run whose folder holds ``DONE`` is skipped; an
-incomplete folder is handed to the runner, which resumes it from its checkpoint. Progress is reported through a
-callback (runs done and trials done over all runs, read from each run's ``trials.csv``); the library never prints.
+The runs go through :mod:`twin.experiment.executor` (local ``spawn`` processes by default, or Ray). A run whose
+folder holds ``DONE`` is skipped; an incomplete folder is handed to the runner, which resumes it from its
+checkpoint. Progress is reported through a callback (runs done and trials done over all runs, read from each
+run's ``trials.csv``); the library never prints.
 """
 
 from __future__ import annotations
 
 import logging
-import multiprocessing
 import os
-import signal
 import time
 from collections.abc import Callable, Sequence
-from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from architecture.run_files import TRIALS_FILE
-from architecture.runtime import configure_process
 from twin.errors import ConfigError, TwinError, check_int
+from twin.experiment.executor import ExecutorConfig, pending, run_tasks, trials_written  # noqa: F401 (re-export)
 from twin.experiment.report import CONDITION_ORDER, AnalysisConfig
 from twin.experiment.run_folder import is_done, load_run, run_folder_name
 from twin.experiment.runs import run_one
@@ -63,6 +59,7 @@ class ReproduceConfig:
         trials: trials per run (750 in the paper).
         conditions: conditions to run, from ``baseline``, ``top-down``, ``full``.
         world: world kind for every run.
+        ray_address: None = local worker processes; ``"local"`` = a local Ray instance; else a Ray cluster.
         analysis: analysis choices and the issue's thresholds.
     """
 
@@ -72,6 +69,7 @@ class ReproduceConfig:
     trials: int = 750
     conditions: tuple[str, ...] = CONDITION_ORDER
     world: str = "discrete"
+    ray_address: str | None = None
     analysis: AnalysisConfig = field(default_factory=AnalysisConfig)
 
     def __post_init__(self) -> None:
@@ -118,70 +116,19 @@ def plan_runs(config: ReproduceConfig) -> list[RunSpec]:
 
 def pending_runs(specs: Sequence[RunSpec]) -> list[RunSpec]:
     """The runs whose folder has no ``DONE`` marker (new or interrupted runs)."""
-    return [spec for spec in specs if not is_done(spec.run_dir)]
-
-
-def trials_written(run_dir: Path) -> int:
-    """Rows of ``trials.csv`` in ``run_dir`` (0 when absent): the trials the run has finished so far."""
-    path = run_dir / TRIALS_FILE
-    if not path.is_file():
-        return 0
-    with path.open("rb") as handle:
-        return max(0, sum(1 for _ in handle) - 1)
-
-
-def _start_worker() -> None:
-    """Worker start-up: one thread, and Ctrl-C ignored between runs (a run installs its own checkpointing handlers)."""
-    configure_process()
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
-    """On Ctrl-C: asks every worker to checkpoint and stop (SIGINT), starts no new run, waits for them."""
-    LOG.warning("interrupted: the runs are writing their checkpoints ...")
-    for child in multiprocessing.active_children():
-        if child.pid is not None:
-            os.kill(child.pid, signal.SIGINT)
-    pool.shutdown(wait=True, cancel_futures=True)
+    return pending(specs)
 
 
 def run_all(specs: Sequence[RunSpec], jobs: int, run_function: RunFunction = execute_run,
-            poll_s: float = 1.0, progress: ReproduceProgress | None = None) -> list[tuple[RunSpec, str]]:
-    """Runs every spec not yet done in a spawn pool of ``jobs`` processes, reporting to ``progress``.
+            poll_s: float = 1.0, progress: ReproduceProgress | None = None,
+            ray_address: str | None = None) -> list[tuple[RunSpec, str]]:
+    """Runs every spec not yet done through the executor (``jobs`` local processes, or Ray), reporting progress.
 
     Returns:
         The failed runs with their error text (empty when all succeeded).
     """
-    todo = pending_runs(specs)
-    total_trials = sum(spec.trials for spec in specs)
-    failures: list[tuple[RunSpec, str]] = []
-    runs_done = len(specs) - len(todo)
-
-    def refresh() -> None:
-        if progress is not None:
-            done = sum(min(spec.trials, trials_written(spec.run_dir)) for spec in specs)
-            progress(runs_done, len(specs), done, total_trials)
-
-    refresh()
-    if todo:
-        context = multiprocessing.get_context("spawn")
-        with ProcessPoolExecutor(max_workers=min(jobs, len(todo)), mp_context=context,
-                                 initializer=_start_worker) as pool:
-            futures: dict[Future[None], RunSpec] = {pool.submit(run_function, spec): spec for spec in todo}
-            remaining = set(futures)
-            try:
-                while remaining:
-                    finished, remaining = wait(remaining, timeout=poll_s, return_when=FIRST_COMPLETED)
-                    for future in finished:
-                        error = future.exception()
-                        if error is not None:
-                            failures.append((futures[future], f"{type(error).__name__}: {error}"))
-                        runs_done += 1
-                    refresh()
-            except KeyboardInterrupt:
-                _stop_workers(pool)
-    refresh()
-    return failures
+    executor = ExecutorConfig(jobs=jobs, ray_address=ray_address, poll_s=poll_s)
+    return run_tasks(specs, run_function, executor, progress)
 
 
 def reproduce(config: ReproduceConfig, run_function: RunFunction = execute_run,
@@ -196,7 +143,7 @@ def reproduce(config: ReproduceConfig, run_function: RunFunction = execute_run,
     specs = plan_runs(config)
     config.runs_dir.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
-    failures = run_all(specs, config.worker_count, run_function, progress=progress)
+    failures = run_all(specs, config.worker_count, run_function, progress=progress, ray_address=config.ray_address)
     elapsed_s = time.perf_counter() - started
     completed = [load_run(spec.run_dir) for spec in specs if is_done(spec.run_dir)]
     LOG.info("%d of %d runs complete; running took %.1f s with %d processes", len(completed), len(specs),

@@ -14,6 +14,7 @@ from pathlib import Path
 from architecture.config import CONDITION_NAMES, ConditionConfig, builtin_condition
 from architecture.config import load_condition as load_condition_file
 from architecture.events import RunObserver
+from architecture.perceptual_class import PerceptualClassConfig
 from architecture.run import ProgressCallback, RunConfig, RunResult, read_run_config, resume, run, run_rng
 from architecture.run_files import CONFIG_FILE, DONE_FILE, MEMORY_DIR, has_checkpoint
 from twin.env.factory import WORLD_NAMES, make_world
@@ -39,6 +40,8 @@ class RunSpec:
         max_iterations: iteration cap (None = none).
         memory: a ``memory/`` folder to start from (lifelong transfer to this world).
         extend: with ``resume``, take ``trials`` as the new target (otherwise the run keeps its own).
+        condition_config: a condition given as a config (a study's variant); it replaces ``condition``.
+        perceptual_class: point rules of the perceptual classes (None = the defaults).
     """
 
     condition: str = "full"
@@ -50,6 +53,8 @@ class RunSpec:
     max_iterations: int | None = None
     memory: str = ""
     extend: bool = False
+    condition_config: ConditionConfig | None = None
+    perceptual_class: PerceptualClassConfig | None = None
 
     def __post_init__(self) -> None:
         if self.world not in WORLD_NAMES:
@@ -98,9 +103,11 @@ def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
                           trials=spec.trials if spec.extend else None)
         finally:
             world.close()
-    run_config = RunConfig(condition=resolve_condition(spec.condition), seed=spec.seed, trials=spec.trials,
+    condition = spec.condition_config if spec.condition_config is not None else resolve_condition(spec.condition)
+    run_config = RunConfig(condition=condition, seed=spec.seed, trials=spec.trials,
                            max_iterations=spec.max_iterations, out_dir=spec.out, world=spec.world,
-                           world_config=world_config.to_dict(), memory_from=spec.memory)
+                           world_config=world_config.to_dict(), memory_from=spec.memory,
+                           perceptual_class=spec.perceptual_class or PerceptualClassConfig())
     rng = run_rng(spec.seed)
     world = make_world(spec.world, world_config, rng)
     try:
@@ -110,12 +117,21 @@ def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
         world.close()
 
 
-def run_one(condition: str, seed: int, trials: int, run_dir: Path, world: str = "discrete") -> bool:
+def run_one(condition: str | ConditionConfig, seed: int, trials: int, run_dir: Path, world: str = "discrete",
+            perceptual_class: PerceptualClassConfig | None = None) -> bool:
     """Runs (or, when its folder holds a checkpoint, resumes) ``condition`` with ``seed`` into ``run_dir``.
+
+    Args:
+        condition: a condition name or TOML file, or a condition config.
+        seed: run seed. trials: trial target. run_dir: the run folder. world: world name.
+        perceptual_class: point rules of the perceptual classes (None = the defaults).
 
     Returns:
         True when the run reached its trial target (``DONE`` written).
     """
     resume_dir = str(run_dir) if can_resume(run_dir) else ""
-    spec = RunSpec(condition=condition, seed=seed, trials=trials, out=str(run_dir), resume=resume_dir, world=world)
+    config = condition if isinstance(condition, ConditionConfig) else None
+    name = condition.name if isinstance(condition, ConditionConfig) else condition
+    spec = RunSpec(condition=name, seed=seed, trials=trials, out=str(run_dir), resume=resume_dir, world=world,
+                   condition_config=config, perceptual_class=perceptual_class)
     return execute_run(spec).done

@@ -1,0 +1,318 @@
+"""One executor for many runs, with two backends: local worker processes (the default) or Ray.
+
+A *task* is one run: a picklable spec with a ``run_dir`` (its run folder) and a ``trials`` target, handed to a
+picklable top-level function that writes that folder (starting or resuming the run). Results are never sent back
+through the backend: whoever planned the runs reads the run folders afterwards, so both backends produce the
+same files (the runs are deterministic given their seed).
+
+* ``local``: every run is its own ``spawn`` child process (at most ``jobs`` at a time), which calls
+  :func:`architecture.runtime.configure_process` first. A child that dies without finishing (killed, out of
+  memory) loses only its own run, which is started again (it resumes from its last checkpoint) up to
+  ``retries`` times. Ctrl-C asks every running child to checkpoint and stop (SIGINT) and starts nothing new.
+* ``ray``: every run is one Ray task (``num_cpus=1``) with ``max_retries=retries``, so Ray restarts a run whose
+  worker died. ``ray_address="local"`` starts a private Ray instance on this machine (dashboard off, bound to
+  the loopback interface, ``jobs`` CPUs); any other address joins that cluster (the run folders must then lie on
+  a file system every node sees). Ray is an optional extra (``pip install 'emdb-twin[ray]'``).
+
+Progress goes to a callback (runs done, runs in all, trials done, trials in all), read from each run's
+``trials.csv`` about once per ``poll_s``; the library never prints.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import signal
+import time
+import traceback
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from multiprocessing.connection import Connection
+from multiprocessing.process import BaseProcess
+from pathlib import Path
+from typing import Any, Protocol, TypeVar
+
+from architecture.run_files import TRIALS_FILE
+from architecture.runtime import THREAD_VARIABLES, configure_process
+from twin.errors import ConfigError, TwinError, check_int, check_number
+from twin.experiment.run_folder import is_done
+
+LOG = logging.getLogger("emdb.executor")
+#: ``ray_address`` value that starts a private local Ray instance.
+LOCAL_RAY = "local"
+#: Exit code of a local child whose run raised (the run failed; it is not retried).
+RUN_RAISED_EXIT = 3
+
+
+class RunTask(Protocol):
+    """What the executor needs of a run spec: its folder and its trial target."""
+
+    @property
+    def run_dir(self) -> Path: ...
+
+    @property
+    def trials(self) -> int: ...
+
+
+Task = TypeVar("Task", bound=RunTask)
+#: Called about once per poll with (runs done, runs in all, trials done, trials in all).
+ExecutorProgress = Callable[[int, int, int, int], None]
+
+
+class RayMissingError(TwinError, ImportError):
+    """``--ray`` was asked for but Ray is not installed."""
+
+
+@dataclass(frozen=True)
+class ExecutorConfig:
+    """Where and how the runs execute.
+
+    Attributes:
+        jobs: runs at the same time on the local backend, and the CPUs of a local Ray instance (None = the
+            machine's core count). Ignored when joining a Ray cluster (the cluster's CPUs decide).
+        ray_address: None = local worker processes; ``"local"`` = start a local Ray instance; otherwise the
+            address of a running Ray cluster (``host:port`` or ``ray://host:port``).
+        retries: how often a run whose worker died is started again.
+        poll_s: seconds between progress reports.
+    """
+
+    jobs: int | None = None
+    ray_address: str | None = None
+    retries: int = 2
+    poll_s: float = 1.0
+
+    def __post_init__(self) -> None:
+        check_int("executor.jobs", self.jobs, 1, none_allowed=True)
+        check_int("executor.retries", self.retries, 0)
+        check_number("executor.poll_s", self.poll_s, 0.0, low_open=True)
+        if self.ray_address is not None and (not isinstance(self.ray_address, str) or not self.ray_address):
+            raise ConfigError(f"executor.ray_address={self.ray_address!r}: expected 'local' or a cluster address")
+
+    @property
+    def worker_count(self) -> int:
+        """``jobs``, or the core count when it is None."""
+        return self.jobs if self.jobs is not None else max(1, os.cpu_count() or 1)
+
+    @property
+    def backend(self) -> str:
+        """``local`` or ``ray``."""
+        return "local" if self.ray_address is None else "ray"
+
+
+def trials_written(run_dir: Path) -> int:
+    """Rows of ``trials.csv`` in ``run_dir`` (0 when absent): the trials the run has finished so far."""
+    path = run_dir / TRIALS_FILE
+    if not path.is_file():
+        return 0
+    with path.open("rb") as handle:
+        return max(0, sum(1 for _ in handle) - 1)
+
+
+def pending(specs: Sequence[Task]) -> list[Task]:
+    """The specs whose run folder has no ``DONE`` marker (new or interrupted runs)."""
+    return [spec for spec in specs if not is_done(spec.run_dir)]
+
+
+class _Reporter:
+    """Counts finished runs and reports progress over every spec (done ones included)."""
+
+    def __init__(self, specs: Sequence[RunTask], progress: ExecutorProgress | None, already_done: int) -> None:
+        self.specs = specs
+        self.progress = progress
+        self.runs_done = already_done
+        self.total_trials = sum(spec.trials for spec in specs)
+
+    def refresh(self) -> None:
+        if self.progress is not None:
+            trials = sum(min(spec.trials, trials_written(spec.run_dir)) for spec in self.specs)
+            self.progress(self.runs_done, len(self.specs), trials, self.total_trials)
+
+
+def run_tasks(specs: Sequence[Task], function: Callable[[Task], object], config: ExecutorConfig,
+              progress: ExecutorProgress | None = None) -> list[tuple[Task, str]]:
+    """Runs ``function(spec)`` for every spec whose folder is not DONE, on the configured backend.
+
+    Returns:
+        The failed runs with their error text (empty when all succeeded). A run stopped by Ctrl-C is not a
+        failure: its folder keeps a checkpoint and it resumes on the next call.
+
+    Raises:
+        RayMissingError: the Ray backend was chosen and Ray is not installed.
+    """
+    todo = pending(specs)
+    reporter = _Reporter(specs, progress, len(specs) - len(todo))
+    reporter.refresh()
+    if todo:
+        if config.backend == "ray":
+            failures = _run_ray(todo, function, config, reporter)
+        else:
+            failures = _run_local(todo, function, config, reporter)
+    else:
+        failures = []
+    reporter.refresh()
+    return failures
+
+
+# ---------------------------------------------------------------------------------------------- local backend
+def _child(function: Callable[[Any], object], spec: Any, connection: Connection) -> None:
+    """Body of a local child: one thread, Ctrl-C left to the run's own handler, the error text sent back."""
+    configure_process()
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run installs its checkpointing handler while it runs
+    try:
+        function(spec)
+    except BaseException as error:  # noqa: BLE001 - every failure goes back to the parent as text
+        connection.send(f"{type(error).__name__}: {error}\n{traceback.format_exc(limit=3)}".strip())
+        connection.close()
+        os._exit(RUN_RAISED_EXIT)
+    connection.close()
+
+
+@dataclass
+class _Running:
+    spec: Any
+    process: BaseProcess
+    receiver: Connection
+    attempt: int
+
+
+def _start(context: Any, function: Callable[[Any], object], spec: Any, attempt: int) -> _Running:
+    receiver, sender = context.Pipe(duplex=False)
+    process = context.Process(target=_child, args=(function, spec, sender), daemon=False,
+                              name=f"emdb-run-{spec.run_dir.name}")
+    process.start()
+    sender.close()
+    return _Running(spec, process, receiver, attempt)
+
+
+def _error_text(running: _Running) -> str:
+    if running.receiver.poll():
+        try:
+            return str(running.receiver.recv())
+        except EOFError:
+            pass
+    return f"worker exited with code {running.process.exitcode}"
+
+
+def _run_local(todo: Sequence[Task], function: Callable[[Task], object], config: ExecutorConfig,
+               reporter: _Reporter) -> list[tuple[Task, str]]:
+    context = multiprocessing.get_context("spawn")
+    queue: list[tuple[Task, int]] = [(spec, 0) for spec in todo]
+    running: list[_Running] = []
+    failures: list[tuple[Task, str]] = []
+    stopping = False
+    last = 0.0
+    try:
+        while queue or running:
+            while queue and not stopping and len(running) < config.worker_count:
+                spec, attempt = queue.pop(0)
+                running.append(_start(context, function, spec, attempt))
+            for item in list(running):
+                if item.process.is_alive():
+                    continue
+                item.process.join()
+                running.remove(item)
+                code = item.process.exitcode
+                if code == 0:
+                    reporter.runs_done += 1
+                elif code == RUN_RAISED_EXIT:
+                    failures.append((item.spec, _error_text(item)))
+                    reporter.runs_done += 1
+                elif stopping:
+                    pass
+                elif item.attempt < config.retries:
+                    LOG.warning("%s: worker died (exit code %s); starting the run again (retry %d of %d)",
+                                item.spec.run_dir.name, code, item.attempt + 1, config.retries)
+                    queue.insert(0, (item.spec, item.attempt + 1))
+                else:
+                    failures.append((item.spec, f"worker died {item.attempt + 1} times (last exit code {code})"))
+                    reporter.runs_done += 1
+                item.receiver.close()
+            if stopping and not running:
+                break
+            now = time.monotonic()
+            if now - last >= config.poll_s:
+                reporter.refresh()
+                last = now
+            time.sleep(min(0.05, config.poll_s))
+    except KeyboardInterrupt:
+        LOG.warning("interrupted: the runs are writing their checkpoints ...")
+        for item in running:
+            if item.process.is_alive() and item.process.pid is not None:
+                os.kill(item.process.pid, signal.SIGINT)
+        for item in running:
+            item.process.join()
+            item.receiver.close()
+    return failures
+
+
+# ------------------------------------------------------------------------------------------------ Ray backend
+def _ray_module() -> Any:
+    try:
+        import ray
+    except ImportError:
+        raise RayMissingError("the Ray backend needs Ray: pip install 'emdb-twin[ray]'") from None
+    return ray
+
+
+def _ray_body(function: Callable[[Any], object], spec: Any) -> None:
+    """Body of a Ray task: one thread per process, then the run."""
+    configure_process()
+    function(spec)
+
+
+def start_ray(config: ExecutorConfig) -> Any:
+    """Starts (``ray_address="local"``) or joins the Ray instance of ``config``; returns the ``ray`` module.
+
+    A local instance has the dashboard off, listens on 127.0.0.1 only and has ``jobs`` CPUs. Every worker gets
+    the one-thread variables. Raises :class:`RayMissingError` when Ray is not installed.
+    """
+    ray = _ray_module()
+    if ray.is_initialized():
+        return ray
+    env = {name: "1" for name in THREAD_VARIABLES}
+    runtime_env = {"env_vars": env}
+    if config.ray_address == LOCAL_RAY:
+        ray.init(num_cpus=config.worker_count, include_dashboard=False, _node_ip_address="127.0.0.1",
+                 runtime_env=runtime_env, log_to_driver=False, configure_logging=False)
+    else:
+        ray.init(address=config.ray_address, runtime_env=runtime_env, log_to_driver=False,
+                 configure_logging=False)
+    return ray
+
+
+def _run_ray(todo: Sequence[Task], function: Callable[[Task], object], config: ExecutorConfig,
+             reporter: _Reporter) -> list[tuple[Task, str]]:
+    ray = _ray_module()
+    started_here = not ray.is_initialized()
+    start_ray(config)
+    remote = ray.remote(num_cpus=1, max_retries=config.retries, retry_exceptions=False)(_ray_body)
+    refs = {remote.remote(function, spec): spec for spec in todo}
+    remaining = list(refs)
+    failures: list[tuple[Task, str]] = []
+    try:
+        while remaining:
+            finished, remaining = ray.wait(remaining, num_returns=1, timeout=config.poll_s)
+            for ref in finished:
+                try:
+                    ray.get(ref)
+                except Exception as error:  # noqa: BLE001 - a failed run is reported, the others go on
+                    failures.append((refs[ref], _ray_error_text(error)))
+                reporter.runs_done += 1
+            reporter.refresh()
+    except KeyboardInterrupt:
+        LOG.warning("interrupted: the runs are writing their checkpoints ...")
+        for ref in remaining:
+            ray.cancel(ref, force=False)
+        ray.wait(remaining, num_returns=len(remaining), timeout=60.0)
+    finally:
+        if started_here and config.ray_address == LOCAL_RAY:
+            ray.shutdown()
+    return failures
+
+
+def _ray_error_text(error: BaseException) -> str:
+    cause = getattr(error, "cause", None)
+    if isinstance(cause, BaseException):
+        return f"{type(cause).__name__}: {cause}"
+    return f"{type(error).__name__}: {str(error).splitlines()[0] if str(error) else ''}"
