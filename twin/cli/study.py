@@ -32,7 +32,8 @@ def study_command(args: argparse.Namespace, progress: bool = True) -> StudyOutco
     executor = executor_from_args(args)
     with Progress(f"study {study.name}", enabled=progress) as display:
         return run_study(study, out, executor,
-                         progress=lambda runs, all_runs, trials, all_trials: display.update(trials, all_trials))
+                         progress=lambda runs, all_runs, trials, all_trials: display.update(trials, all_trials),
+                         only=tuple(args.only))
 
 
 def _main(args: argparse.Namespace) -> int:
@@ -56,5 +57,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--out", default="", help="output folder (default: runs/studies/<study name>)")
     parser.add_argument("--trials", type=int, default=None, help="trials per run (default: the study's)")
     parser.add_argument("--seeds", type=int, default=None, help="seeds 0..N-1 (default: the study's)")
+    parser.add_argument("--only", nargs="+", default=[], metavar="VARIANT",
+                        help="run only these variants now (the outputs still cover every completed run)")
     add_executor_arguments(parser)
     parser.set_defaults(func=_main)

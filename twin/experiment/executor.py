@@ -24,6 +24,7 @@ import logging
 import multiprocessing
 import os
 import signal
+import sys
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -264,13 +265,16 @@ def _ray_body(function: Callable[[Any], object], spec: Any) -> None:
 def start_ray(config: ExecutorConfig) -> Any:
     """Starts (``ray_address="local"``) or joins the Ray instance of ``config``; returns the ``ray`` module.
 
-    A local instance has the dashboard off, listens on 127.0.0.1 only and has ``jobs`` CPUs. Every worker gets
-    the one-thread variables. Raises :class:`RayMissingError` when Ray is not installed.
+    A local instance has the dashboard off, listens on 127.0.0.1 only, has ``jobs`` CPUs and gives its workers
+    the driver's import path. Every worker gets the one-thread variables. Raises :class:`RayMissingError` when
+    Ray is not installed.
     """
     ray = _ray_module()
     if ray.is_initialized():
         return ray
     env = {name: "1" for name in THREAD_VARIABLES}
+    if config.ray_address == LOCAL_RAY:  # the workers see the driver's import path, as spawn children do
+        env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p and Path(p).is_dir())
     runtime_env = {"env_vars": env}
     if config.ray_address == LOCAL_RAY:
         ray.init(num_cpus=config.worker_count, include_dashboard=False, _node_ip_address="127.0.0.1",

@@ -564,18 +564,28 @@ def summarise_study(study: Study, out_dir: Path, runs: Sequence[StudyRun], runni
 
 
 def run_study(study: Study, out_dir: Path, executor: ExecutorConfig,
-              progress: ExecutorProgress | None = None) -> StudyOutcome:
+              progress: ExecutorProgress | None = None, only: Sequence[str] = ()) -> StudyOutcome:
     """Runs every missing run of ``study`` into ``out_dir/runs`` and writes the table, figures and ``study.md``.
 
+    Args:
+        study: the study. out_dir: its output folder. executor: where the runs execute.
+        progress: called with (runs done, runs in all, trials done, trials in all).
+        only: run only these variants now (all when empty); the outputs still cover every completed run.
+
     Raises:
-        StudyError: a run folder was made with another config.
+        StudyError: a run folder was made with another config, or ``only`` names an unknown variant.
     """
     runs = plan_study(study, out_dir)
     check_run_folders(runs)
+    names = {v.name for v in study.variants}
+    for name in only:
+        if name not in names:
+            raise StudyError(f"only={name!r}: not a variant of {study.name}; variants: {', '.join(sorted(names))}")
+    to_run = [run for run in runs if not only or run.variant in only]
     (out_dir / RUNS_SUBDIR).mkdir(parents=True, exist_ok=True)
     (out_dir / "study.toml").write_text(study.source.read_text())
     started = time.perf_counter()
-    failures = run_tasks(runs, execute_study_run, executor, progress)
+    failures = run_tasks(to_run, execute_study_run, executor, progress)
     running_s = time.perf_counter() - started
     results, files = summarise_study(study, out_dir, runs, running_s, executor.backend)
     completed = sum(1 for run in runs if is_done(run.run_dir))

@@ -1,4 +1,4 @@
-"""``emdb reproduce``: planning, the spawn pool, resuming, failures, the CLI, and a short real run."""
+"""``emdb reproduce``: planning, worker processes, resuming, failures, the CLI, and a short real reproduction."""
 
 from __future__ import annotations
 
@@ -6,11 +6,14 @@ import json
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
+from tests.twin.experiment.conftest import SHORT_TRIALS, ShortReproduction
 from tests.twin.experiment.test_fixtures import write_run
 from twin.cli.main import build_parser
 from twin.cli.reproduce import config_from_args
+from twin.experiment.report import AnalysisConfig
 from twin.experiment.reproduce import (
     ReproduceConfig,
     RunSpec,
@@ -21,7 +24,9 @@ from twin.experiment.reproduce import (
 )
 from twin.experiment.run_folder import load_run
 
-LEVELS = {"baseline": 4.0, "top-down": 11.0, "full": 5.0}
+#: Levels of the stand-in runs (only the process mechanics are tested with them; the numbers come from the real
+#: reproduction below).
+LEVELS = {"baseline": 7.0, "top-down": 8.0, "full": 9.0}
 
 
 def fake_run(spec: RunSpec) -> None:
@@ -102,14 +107,30 @@ def test_cli_builds_the_config() -> None:
     assert not args.show and build_parser().parse_args(["reproduce"]).show
 
 
-def test_a_short_real_reproduction(tmp_path: Path) -> None:
-    """Two real baseline runs through the architecture's runner, in two worker processes."""
-    config = ReproduceConfig(out_dir=tmp_path, seeds=2, jobs=2, trials=30, conditions=("baseline",),
-                             analysis=ReproduceConfig().analysis.__class__(final_first_trial=21, final_last_trial=30))
-    outputs = reproduce(config).outputs
-    for seed in (0, 1):
-        run = load_run(tmp_path / "runs" / f"baseline_seed{seed}")
-        assert run.done and len(run.trial_iterations) == 30
+def test_a_short_real_reproduction(short_reproduction: ShortReproduction) -> None:
+    """Real runs of the three conditions in two worker processes: the outputs follow their run folders."""
+    outcome = short_reproduction.outcome
+    assert (outcome.completed_runs, outcome.planned_runs) == (3, 3)
+    summary = json.loads((short_reproduction.out_dir / "summary.json").read_text())
+    for condition in ("baseline", "top-down", "full"):
+        run = load_run(short_reproduction.run_dir(condition))
+        assert run.done and len(run.trial_iterations) == SHORT_TRIALS
         assert run.trial_iterations[:25].tolist() == [20.0] * 25  # stage 1 trials always run to the cap
-    assert outputs.summaries["baseline"].trials_per_seed == (30, 30)
-    assert (tmp_path / "report.md").is_file()
+        final = summary["conditions"][condition]["final_iterations_per_trial"]["mean"]
+        assert final == pytest.approx(float(np.mean(run.trial_iterations[40:SHORT_TRIALS])))
+        assert summary["conditions"][condition]["node_counts"]["goals"]["mean"] == sum(
+            1 for node in run.nodes.values() if node.node_type == "goal")
+    assert outcome.outputs.summaries["baseline"].trials_per_seed == (SHORT_TRIALS,)
+    for name in ("report.md", "fig4_iterations_per_trial.png", "goal_graph_full.png", "goals_top-down.md"):
+        assert (short_reproduction.out_dir / name).is_file(), name
+
+
+def test_a_finished_reproduction_runs_nothing_again(short_reproduction: ShortReproduction) -> None:
+    trials_files = [short_reproduction.run_dir(c) / "trials.csv" for c in ("baseline", "top-down", "full")]
+    before = [path.stat().st_mtime_ns for path in trials_files]
+    config = ReproduceConfig(out_dir=short_reproduction.out_dir, seeds=1, jobs=2, trials=SHORT_TRIALS,
+                             analysis=AnalysisConfig(final_first_trial=41, final_last_trial=SHORT_TRIALS))
+    assert pending_runs(plan_runs(config)) == []
+    reproduce(config, run_function=fake_run)  # would write calls.txt if anything ran
+    assert [path.stat().st_mtime_ns for path in trials_files] == before
+    assert all(calls(path.parent) == [] for path in trials_files)
