@@ -4,12 +4,12 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: reproduce test test-fast test-slow lint bench ros-msgs clean
+.PHONY: reproduce test test-fast test-slow lint bench ros-msgs study-mini clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,ray]'
 	touch $(STAMP)
 
 ## The main job: the paper's experiment (3 conditions x 10 seeds, about 11 min on 2 cores), ending with Fig. 4.
@@ -23,6 +23,16 @@ test: $(STAMP)
 	$(BIN)/lint-imports --no-cache
 	$(BIN)/python -m pytest -m "not slow"
 	$(BIN)/python -m pytest -m slow
+	$(MAKE) study-mini
+
+## CI's study check: the 2-seed, 200-trial `mini` study on both executor backends, with identical trials.csv files
+## (about 2 minutes on 2 cores; the full `ablations` study is not run in CI).
+study-mini: $(STAMP)
+	rm -rf runs/ci/mini-local runs/ci/mini-ray
+	$(BIN)/emdb study mini --out runs/ci/mini-local --jobs 2
+	$(BIN)/emdb study mini --out runs/ci/mini-ray --jobs 2 --ray
+	for run in runs/ci/mini-local/runs/*; do cmp "$$run/trials.csv" "runs/ci/mini-ray/runs/$$(basename $$run)/trials.csv"; done
+	@echo "mini study: both backends wrote identical trials.csv files"
 
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -m "not slow"

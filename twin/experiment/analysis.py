@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from twin.experiment.decline import decline_findings, decline_markdown
 from twin.experiment.figures.activation_areas import (
     AreaSeries,
     StateLevel,
@@ -281,6 +282,17 @@ def fit_final_window(config: AnalysisConfig, trials: int) -> AnalysisConfig:
     return dataclasses.replace(config, final_first_trial=max(1, trials - width + 1), final_last_trial=trials)
 
 
+def decline_section(grouped: Mapping[str, Sequence[RunResult]]) -> str:
+    """The report's section on the top-down decline (:mod:`twin.experiment.decline`), from the run folders."""
+    top_down = [decline_findings(run) for run in grouped["top-down"]]
+    full = [decline_findings(run) for run in grouped.get("full", ())]
+    return ("Read from the run folders (`iterations.csv`: the goals active before each action are the ones "
+            "rewarded; `events.jsonl`: when each goal was created and learned; `memory.json`: final P-node "
+            "success rates). \"Active before/after\": share of iterations with the scale-activation goal "
+            "(`effect_scale_active`, the paper's G11) active, from trial 151 to the block before it is learned and "
+            "from the block after.\n\n" + decline_markdown(top_down, full))
+
+
 def analyse(runs: Sequence[RunResult], out_dir: Path, trials: int, config: AnalysisConfig | None = None,
             loader: ClassLoader = open_class_store,
             description: DescriptionConfig | None = None) -> AnalysisOutputs:
@@ -342,6 +354,8 @@ def analyse(runs: Sequence[RunResult], out_dir: Path, trials: int, config: Analy
                 files["fig7"] = out_dir / FIG7_FILE
                 sections.append(("Activation areas (Fig. 7)",
                                  activation_figure(run, goals, source, config, out_dir / FIG7_FILE)))
+    if "top-down" in grouped:
+        sections.append(("Why top-down only gets worse after trial ~350", decline_section(grouped)))
     checks = level_checks(summaries, config)
     checks += link_checks(full_goals, summaries["full"].representative_seed if "full" in summaries else None)
     extra = {"trials_analysed": trials, "stage_boundary_trials": list(boundaries)}

@@ -51,15 +51,14 @@ def local_ray():  # type: ignore[no-untyped-def]
 
 def test_both_backends_write_byte_identical_trials(tmp_path: Path, local_ray: object) -> None:
     study_file = tmp_path / "tiny.toml"
-    study_file.write_text('name = "tiny"\nseeds = 2\ntrials = 30\nfinal_trials = [21, 30]\nbases = ["full"]\n'
+    study_file.write_text('name = "tiny"\nseeds = 1\ntrials = 30\nfinal_trials = [21, 30]\nbases = ["full"]\n'
                           '[[grid]]\nbases = ["full"]\nvalues = { "learning.policy_choice" = ["argmax"] }\n')
     study = load_study(study_file)
     local = run_study(study, tmp_path / "local", ExecutorConfig(jobs=2))
     on_ray = run_study(study, tmp_path / "ray", ExecutorConfig(jobs=2, ray_address="local"))
-    assert local.completed_runs == on_ray.completed_runs == 4
+    assert local.completed_runs == on_ray.completed_runs == 2
     names = sorted(p.name for p in (tmp_path / "local" / "runs").iterdir())
-    assert names == ["full+policy_choice=argmax_seed0", "full+policy_choice=argmax_seed1", "full_seed0",
-                     "full_seed1"]
+    assert names == ["full+policy_choice=argmax_seed0", "full_seed0"]
     for name in names:
         assert filecmp.cmp(tmp_path / "local" / "runs" / name / "trials.csv",
                            tmp_path / "ray" / "runs" / name / "trials.csv", shallow=False), name
