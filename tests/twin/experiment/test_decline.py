@@ -6,6 +6,7 @@ import json
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from tests.twin.experiment.test_fixtures import write_trials
 from twin.experiment.decline import decline_findings, decline_markdown
@@ -49,7 +50,7 @@ def test_findings_follow_the_folder(tmp_path: Path) -> None:
     assert found.scale_goal_share == (1.0, 1.0, 0.4, 0.0)
     assert found.share_after_learning() == 0.0
     assert found.share_before_learning(first_trial=1) == 1.0
-    assert 151 <= found.best_trial <= 180 and found.final_level == 5.0
+    assert 151 <= found.best_trial <= 180 and found.final_level == pytest.approx((70 * 5.0 + 30 * 1.0) / 100)
     assert [(p.name, p.success_rate, p.has_subgoal) for p in found.subgoal_pnodes] == [("p_test", 0.55, False)]
     assert found.tested_subgoals == frozenset({"reach_pnode_0"})
     text = decline_markdown([found])
