@@ -479,7 +479,7 @@ def results_table(results: Sequence[VariantResult], study: Study) -> str:
     for result in results:
         interval = result.interval
         mean = _fmt(interval.mean if interval else None)
-        sd = _fmt(interval.sd if interval else None)
+        sd = _fmt(interval.sd if interval and interval.n > 1 else None)
         ci = "–" if interval is None or math.isnan(interval.low) else f"{interval.low:.2f}–{interval.high:.2f}"
         delta = "–" if result.test is None else f"{result.test.difference:+.2f}"
         lines.append(f"| {result.variant.name} | {overrides_text(result.variant)} | {len(result.finals)} | {mean} | "
