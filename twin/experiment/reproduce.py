@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING
 
 from twin.errors import ConfigError, TwinError, check_int
-from twin.experiment.executor import ExecutorConfig, pending, run_tasks, trials_written  # noqa: F401 (re-export)
+from twin.experiment.executor import ExecutorConfig, pending, run_tasks
 from twin.experiment.report import CONDITION_ORDER, AnalysisConfig
 from twin.experiment.run_folder import is_done, load_run, run_folder_name
 from twin.experiment.runs import run_one

@@ -13,6 +13,7 @@ from tests.twin.experiment.conftest import SHORT_TRIALS, ShortReproduction
 from tests.twin.experiment.test_fixtures import write_run
 from twin.cli.main import build_parser
 from twin.cli.reproduce import config_from_args
+from twin.experiment.executor import trials_written
 from twin.experiment.report import AnalysisConfig
 from twin.experiment.reproduce import (
     ReproduceConfig,
@@ -20,7 +21,6 @@ from twin.experiment.reproduce import (
     pending_runs,
     plan_runs,
     reproduce,
-    trials_written,
 )
 from twin.experiment.run_folder import load_run
 
