@@ -11,7 +11,8 @@ import numpy as np
 
 from architecture.run_files import TRIALS_FILE
 from twin.errors import ConfigError, check_int
-from twin.experiment.run_folder import read_trials
+from twin.experiment.decline import decline_findings, decline_markdown
+from twin.experiment.run_folder import load_run, read_trials
 from twin.experiment.stats import trial_matrix, window_means
 
 
@@ -46,7 +47,21 @@ def trial_stats(config: StatsConfig) -> dict[Path, float]:
     return {run: float(mean) for run, mean in zip(config.runs, means, strict=True)}
 
 
+def decline_text(runs: tuple[Path, ...]) -> str:
+    """The report's top-down decline section for the given run folders (top-down ones, full ones to compare)."""
+    loaded = [load_run(run) for run in runs]
+    top_down = [decline_findings(run) for run in loaded if run.condition == "top-down"]
+    full = [decline_findings(run) for run in loaded if run.condition == "full"]
+    if not top_down:
+        raise ConfigError("stats --decline: none of the run folders is a top-down run")
+    return decline_markdown(top_down, full)
+
+
 def _main(args: argparse.Namespace) -> int:
+    if args.decline:
+        StatsConfig(tuple(args.runs), args.first, args.last)
+        print(decline_text(tuple(args.runs)))
+        return 0
     config = StatsConfig(tuple(args.runs), args.first, args.last)
     means = trial_stats(config)
     for run, mean in means.items():
@@ -66,4 +81,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("runs", nargs="+", type=Path, help="run folders")
     parser.add_argument("--first", type=int, default=651, help="first trial of the window (default: %(default)s)")
     parser.add_argument("--last", type=int, default=750, help="last trial of the window (default: %(default)s)")
+    parser.add_argument("--decline", action="store_true",
+                        help="instead: why top-down only gets worse after trial ~350, from top-down run folders "
+                             "(full ones are compared), as in the report")
     parser.set_defaults(func=_main)

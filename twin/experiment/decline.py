@@ -190,8 +190,8 @@ def decline_markdown(findings: Sequence[DeclineFindings], full: Sequence[Decline
              f"{min(learned_trials, default=0)}–{max(learned_trials, default=0)}; in {len(silent)} of "
              f"{len(findings)} it is never active again afterwards, while before it was active in "
              f"{_mean_text([f.share_before_learning() for f in findings])} of the iterations. The best level "
-             f"comes before that trial in {len(earlier)} of {len(findings)} seeds (the learned goal's activation "
-             "falls before it is learned: with no inbound link, an unlearned effect goal's activation is "
+             f"comes before that trial in {len(earlier)} of {len(findings)} seeds (the goal's activation already "
+             "falls while it is being learned: with no inbound link, an unlearned effect goal's activation is "
              "0.5 + 0.5 (1 − confidence), which sinks from 1 towards 0.53 as its confidence rises, and 0 once it "
              "is learned)."]
     if full:
@@ -208,7 +208,7 @@ def decline_markdown(findings: Sequence[DeclineFindings], full: Sequence[Decline
                  f"{_range_text([p.success_rate for p in under_tests])}, "
                  f"{sum(p.has_subgoal for p in under_tests)} of them got a sub-goal: no sub-goal is generated below "
                  "them because their P-nodes stay under the threshold, as the paper says.")
-    return "\n\n".join(lines)
+    return "\n\n".join(line.strip() for line in lines) + "\n"
 
 
 def _mean_text(values: Sequence[float | None]) -> str:
