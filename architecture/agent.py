@@ -151,8 +151,9 @@ class Agent:
 
     # ------------------------------------------------------------------ the cycle
     def start(self, world: WorldLike) -> None:
-        """Setup: the initial reset (not a trial) and the first perception."""
-        world.set_iteration(0)
+        """Setup: the initial reset (not a trial) and the first perception, at the agent's iteration count (0, or
+        the count a transferred memory continues from)."""
+        world.set_iteration(self.iteration)
         self._observe_sensors(world.reset(), initial=True)
 
     def _execute(self, world: WorldLike, policy: Policy, events: list[MemoryEvent]) -> tuple[str, bool, str]:

@@ -442,11 +442,13 @@ def export_memory(folder: Path, out: Path) -> list[Path]:
     return written
 
 
-def load_memory_into(agent: Agent, folder: Path, *, with_loop: bool) -> None:
+def load_memory_into(agent: Agent, folder: Path, *, with_loop: bool, keep_iteration: bool = False) -> None:
     """Loads graph, classes and motivation state of a memory folder (either format) into ``agent``.
 
     With ``with_loop`` the loop counters, perception and selection state are restored too (a resume); without,
-    the agent keeps fresh counters and will take its perception from a new world (lifelong transfer).
+    the agent takes its perception from a new world (lifelong transfer) and counts trials afresh; its iteration
+    count (which sets the curriculum stage) continues from the memory's with ``keep_iteration``, else it restarts
+    at 0 (the curriculum restarts).
     """
     files = read_memory(folder)
     agent.memory = LongTermMemory.from_state_dict(files.graph)
@@ -458,6 +460,8 @@ def load_memory_into(agent: Agent, folder: Path, *, with_loop: bool) -> None:
     fresh = agent.state_dict()
     for key in ("goals_from_drives", "learned_goals", "novelty", "external", "internal", "prospection"):
         fresh[key] = state[key]
+    if keep_iteration:
+        fresh["iteration"] = state["iteration"]
     fresh["policies_to_test"] = agent.policy_names()
     agent.load_state_dict(fresh)
 

@@ -348,6 +348,16 @@ def builtin_condition(name: str) -> ConditionConfig:
 
 def load_condition(path: str | Path) -> ConditionConfig:
     """Reads a condition from a TOML file (keys as :meth:`ConditionConfig.from_dict`; ``max_depth = -1`` = none)."""
+    return load_condition_tables(path, ())[0]
+
+
+def load_condition_tables(path: str | Path, extra: tuple[str, ...]) -> tuple[ConditionConfig, dict[str, Any]]:
+    """Reads a condition TOML file that may also hold the top-level tables named in ``extra`` (e.g. ``world``,
+    which the architecture does not interpret); returns the condition and those tables as plain values.
+
+    Raises:
+        ArchitectureConfigError: the file cannot be read, is not TOML, or has an unknown condition field.
+    """
     source = Path(path)
     try:
         data = tomllib.loads(source.read_text())
@@ -355,7 +365,8 @@ def load_condition(path: str | Path) -> ConditionConfig:
         raise ArchitectureConfigError(f"condition={str(source)!r}: not valid TOML ({error})") from None
     except OSError as error:
         raise ArchitectureConfigError(f"condition={str(source)!r}: cannot be read ({error.strerror})") from None
-    return condition_from_toml(data)
+    tables = {name: data.pop(name) for name in extra if name in data}
+    return condition_from_toml(data), tables
 
 
 def condition_from_toml(data: dict[str, Any]) -> ConditionConfig:

@@ -73,7 +73,12 @@ class RunConfig:
         perceptual_class: point rules of the perceptual classes.
         stop_after_iterations: checkpoint and stop once this many iterations are done in total (tests of resume).
         checkpoint_every_trials: checkpoint every this many trial ends (1 = every trial end).
-        memory_from: a ``memory/`` folder whose graph and classes the run starts from (a new world, fresh counters).
+        memory_from: a ``memory/`` folder whose graph and classes the run starts from (lifelong transfer to a new
+            world: trials are counted afresh, the iteration count and so the curriculum stage continue from the
+            memory's unless ``restart_curriculum``).
+        restart_curriculum: with ``memory_from``, start the iteration count (and the curriculum) at 0 on purpose.
+        start_iteration: the iteration count the run started from (set by :func:`run` from ``memory_from``; 0 for
+            a fresh memory). ``max_iterations`` and ``stop_after_iterations`` count from it.
         checkpoint_fsync: flush checkpoints to disk (survive a power loss, not just a killed process; slower).
     """
 
@@ -90,6 +95,8 @@ class RunConfig:
     checkpoint_every_trials: int = 1
     memory_from: str = ""
     checkpoint_fsync: bool = False
+    restart_curriculum: bool = False
+    start_iteration: int = 0
 
     def __post_init__(self) -> None:
         check = Validator(ArchitectureConfigError)
@@ -99,6 +106,9 @@ class RunConfig:
             check.integer(f"run.{name}", getattr(self, name), 0, none_allowed=True)
         check.integer("run.checkpoint_every_trials", self.checkpoint_every_trials, 1)
         check.flag("run.checkpoint_fsync", self.checkpoint_fsync)
+        check.integer("run.start_iteration", self.start_iteration, 0)
+        if not isinstance(self.restart_curriculum, bool):
+            raise ArchitectureConfigError(f"run.restart_curriculum={self.restart_curriculum!r}: expected true or false")
 
     @property
     def run_dir(self) -> Path:
@@ -112,7 +122,9 @@ class RunConfig:
                 "architecture": self.condition.to_dict(), "classifier": self.classifier.to_dict(),
                 "perceptual_class": dataclasses.asdict(self.perceptual_class),
                 "checkpoint_every_trials": self.checkpoint_every_trials, "memory_from": self.memory_from,
-                "checkpoint_fsync": self.checkpoint_fsync}
+                "checkpoint_fsync": self.checkpoint_fsync,
+
+                "restart_curriculum": self.restart_curriculum, "start_iteration": self.start_iteration}
 
     @staticmethod
     def from_dict(data: dict[str, Any], **overrides: Any) -> RunConfig:
@@ -124,7 +136,9 @@ class RunConfig:
             classifier=ClassifierConfig.from_dict(data["classifier"]),
             perceptual_class=PerceptualClassConfig(**data["perceptual_class"]),
             checkpoint_every_trials=int(data.get("checkpoint_every_trials", 1)),
-            memory_from=data.get("memory_from", ""), checkpoint_fsync=bool(data.get("checkpoint_fsync", False)))
+            memory_from=data.get("memory_from", ""), checkpoint_fsync=bool(data.get("checkpoint_fsync", False)),
+            restart_curriculum=bool(data.get("restart_curriculum", False)),
+            start_iteration=int(data.get("start_iteration", 0)))
         values.update(overrides)
         return RunConfig(**values)
 
@@ -134,7 +148,8 @@ class RunResult:
     """How a run ended.
 
     Attributes:
-        run_dir: the run folder. iterations: iterations done. trials: trials done.
+        run_dir: the run folder. iterations: iterations done by this run (a transferred memory's earlier ones
+        not counted). trials: trials done.
         done: the trial target was reached (``DONE`` written). interrupted: stopped by a signal or
         ``stop_after_iterations``.
         checkpoint_s: wall time this call spent writing checkpoints.
@@ -255,10 +270,13 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
 
     def checkpoint() -> None:
         files.flush()
-        writer.save(agent, world, rng, {"rows": dict(files.rows)})
+        writer.save(agent, world, rng, {"rows": dict(files.rows), "stage": int(world.stage)})
+
+    def done_here() -> int:
+        return agent.iteration - config.start_iteration
 
     def finished() -> bool:
-        capped = config.max_iterations is not None and agent.iteration >= config.max_iterations
+        capped = config.max_iterations is not None and done_here() >= config.max_iterations
         return agent.trial >= config.trials or capped
 
     interrupted = False
@@ -287,7 +305,7 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
                     progress(agent.trial, config.trials)
                 if agent.trial % config.checkpoint_every_trials == 0:
                     checkpoint()
-            stop_now = config.stop_after_iterations is not None and agent.iteration >= config.stop_after_iterations
+            stop_now = config.stop_after_iterations is not None and done_here() >= config.stop_after_iterations
             if flag.stop or (stop_now and not finished()):
                 interrupted = True
                 break
@@ -297,17 +315,45 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
     files.close()
     done = not interrupted and agent.trial >= config.trials
     if done:
-        (run_dir / DONE_FILE).write_text(f"{agent.iteration} iterations, {agent.trial} trials\n")
+        (run_dir / DONE_FILE).write_text(f"{done_here()} iterations, {agent.trial} trials\n")
     for observer in observers:
         observer.on_run_end()
     training_s = agent.store.bank.train_seconds - training_before if isinstance(agent.store, PerceptualClassStore) \
         else 0.0
-    return RunResult(run_dir, agent.iteration, agent.trial, done, interrupted, writer.seconds, training_s)
+    return RunResult(run_dir, done_here(), agent.trial, done, interrupted, writer.seconds, training_s)
+
+
+def _continue_from(config: RunConfig, agent: Agent, world: WorldLike) -> RunConfig:
+    """Loads ``config.memory_from`` into ``agent``; returns ``config`` with the iteration count it continues from.
+
+    Raises:
+        RunFolderMissingError: ``memory_from`` holds no checkpoint.
+        ArchitectureConfigError: the memory recorded a curriculum stage that ``world`` does not give at its
+            iteration count (the two worlds' stage thresholds differ; ``restart_curriculum`` starts over instead).
+    """
+    folder = Path(config.memory_from)
+    if not has_checkpoint(folder):
+        raise RunFolderMissingError(f"memory={str(folder)!r}: not a memory folder (no checkpoint); give the "
+                                    f"{MEMORY_DIR}/ folder of a run")
+    keep = not config.restart_curriculum
+    load_memory_into(agent, folder, with_loop=False, keep_iteration=keep)
+    recorded = read_loop(folder).get("stage")
+    if keep and recorded is not None:
+        world.set_iteration(agent.iteration)
+        if int(world.stage) != int(recorded):
+            raise ArchitectureConfigError(
+                f"memory={str(folder)!r}: recorded at iteration {agent.iteration} in curriculum stage {recorded}, "
+                f"but this world puts that iteration in stage {int(world.stage)} (different stage thresholds); "
+                "use restart_curriculum to start the curriculum over")
+    return dataclasses.replace(config, start_iteration=agent.iteration)
 
 
 def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = (), *,
         rng: np.random.Generator | None = None, progress: ProgressCallback | None = None) -> RunResult:
     """Runs ``config`` on ``world`` from a fresh (or transferred, ``memory_from``) memory.
+
+    A transferred memory continues at its iteration count and curriculum stage (``config.json`` records it as
+    ``start_iteration``) unless ``config.restart_curriculum``; trials are counted afresh on the new world.
 
     Args:
         config: the run.
@@ -317,13 +363,13 @@ def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = 
         progress: called with (trials done, trial target) at the start and after every trial end.
     """
     rng = rng if rng is not None else run_rng(config.seed)
+    agent = _make_agent(config, rng)
+    if config.memory_from:
+        config = _continue_from(config, agent, world)
     run_dir = config.run_dir
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / DONE_FILE).unlink(missing_ok=True)
     (run_dir / CONFIG_FILE).write_text(json.dumps(config.to_dict(), indent=1))
-    agent = _make_agent(config, rng)
-    if config.memory_from:
-        load_memory_into(agent, Path(config.memory_from), with_loop=False)
     agent.start(world)
     files = _RunFiles(run_dir, None)
     writer = CheckpointWriter(run_dir / MEMORY_DIR, resume=False,

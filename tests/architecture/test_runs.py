@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from architecture.config import CONDITION_NAMES, builtin_condition, load_condition
+from architecture.errors import ArchitectureConfigError
 from architecture.run import RunConfig, resume, run, run_rng
 from twin.env.factory import make_world
 from twin.world.config import StageConfig, WorldConfig
@@ -73,6 +74,56 @@ def test_memory_transfers_to_a_new_run(tmp_path: Path) -> None:
     assert result.done and result.iterations <= 40
     new = json.loads((tmp_path / "new" / "memory.json").read_text())
     assert {n["name"] for n in old["nodes"]} <= {n["name"] for n in new["nodes"]}
+
+
+def _rows(path: Path) -> list[list[str]]:
+    return [line.split(",") for line in path.read_text().splitlines()[1:]]
+
+
+def test_transferred_memory_continues_at_its_stage_and_iteration(tmp_path: Path) -> None:
+    _run(tmp_path / "old", "full", seed=2, trials=15)
+    old_loop = json.loads((tmp_path / "old" / "memory" / "loop.json").read_text())
+    old_iteration = int(old_loop["agent"]["iteration"])
+    assert old_iteration > 200 and old_loop["stage"] == 4  # SHORT: classify stage after iteration 200
+    result = _run(tmp_path / "new", "full", seed=5, trials=3, memory_from=str(tmp_path / "old" / "memory"))
+    config = json.loads((tmp_path / "new" / "config.json").read_text())
+    assert config["start_iteration"] == old_iteration and not config["restart_curriculum"]
+    iterations = _rows(tmp_path / "new" / "iterations.csv")
+    assert int(iterations[0][0]) == old_iteration + 1 and {row[2] for row in iterations} == {"4"}
+    trials = _rows(tmp_path / "new" / "trials.csv")
+    assert [int(row[1]) for row in trials] == [0, 1, 2]  # trials are counted afresh on the new world
+    assert result.iterations == len(iterations) == sum(int(row[2]) for row in trials)
+
+
+def test_restart_curriculum_starts_the_stages_over(tmp_path: Path) -> None:
+    _run(tmp_path / "old", "full", seed=2, trials=15)
+    _run(tmp_path / "new", "full", seed=5, trials=2, memory_from=str(tmp_path / "old" / "memory"),
+         restart_curriculum=True)
+    iterations = _rows(tmp_path / "new" / "iterations.csv")
+    assert iterations[0][0] == "1" and iterations[0][2] == "1"
+    assert json.loads((tmp_path / "new" / "config.json").read_text())["start_iteration"] == 0
+
+
+def test_transfer_refuses_a_world_with_other_stage_thresholds(tmp_path: Path) -> None:
+    _run(tmp_path / "old", "full", seed=2, trials=15)
+    rng = run_rng(5)
+    config = RunConfig(condition=builtin_condition("full"), seed=5, trials=2, out_dir=str(tmp_path / "new"),
+                       memory_from=str(tmp_path / "old" / "memory"))
+    with pytest.raises(ArchitectureConfigError, match="stage 4.*stage 1"):
+        run(config, make_world("discrete", WorldConfig(), rng), rng=rng)  # default thresholds: still stage 1
+
+
+def test_transferred_run_resumes_to_the_same_trials(tmp_path: Path) -> None:
+    _run(tmp_path / "old", "full", seed=2, trials=15)
+    memory = str(tmp_path / "old" / "memory")
+    _run(tmp_path / "whole", "full", seed=5, trials=4, memory_from=memory)
+    first = _run(tmp_path / "split", "full", seed=5, trials=4, memory_from=memory, stop_after_iterations=9)
+    assert first.interrupted and first.iterations == 9
+    rng = run_rng(5)
+    second = resume(tmp_path / "split", make_world("discrete", SHORT, rng), rng=rng)
+    assert second.done
+    for name in ("trials.csv", "iterations.csv"):
+        assert (tmp_path / "split" / name).read_text() == (tmp_path / "whole" / name).read_text(), name
 
 
 def test_condition_files_match_the_builtin_conditions() -> None:

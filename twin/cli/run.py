@@ -16,6 +16,7 @@ from twin.env.factory import WORLD_NAMES
 from twin.experiment.run_folder import read_trials
 from twin.experiment.runs import RunSpec, execute_run
 from twin.world.base import World
+from twin.world.config import LAYOUT_NAMES
 
 LAST_TRIALS = 100  # trials summarised when a run ends (the paper's final window is the last 100 of 750)
 
@@ -25,7 +26,8 @@ class RunCommandConfig:
     """Arguments of ``emdb run``: the run's fields (see :class:`twin.experiment.runs.RunSpec`) and the CLI's own.
 
     Attributes:
-        condition, seed, trials, out, resume, world, max_iterations, memory, extend: as :class:`RunSpec`.
+        condition, seed, trials, out, resume, world, max_iterations, memory, extend, layout, restart_curriculum:
+            as :class:`RunSpec`.
         progress: show progress (a bar on a terminal, sparse lines otherwise).
         bag: record the run as a ROS 2 bag in this folder ("" = no bag; see ``logs.recorder``).
         bag_storage: bag storage, ``mcap`` (zstd chunks) or ``sqlite3``.
@@ -43,6 +45,8 @@ class RunCommandConfig:
     max_iterations: int | None = None
     memory: str = ""
     extend: bool = False
+    layout: str = ""
+    restart_curriculum: bool = False
     progress: bool = True
     bag: str = ""
     bag_storage: str = "mcap"
@@ -55,7 +59,7 @@ class RunCommandConfig:
         """The run itself (validated when built)."""
         return RunSpec(condition=self.condition, seed=self.seed, trials=self.trials, out=self.out,
                        resume=self.resume, world=self.world, max_iterations=self.max_iterations, memory=self.memory,
-                       extend=self.extend)
+                       extend=self.extend, layout=self.layout, restart_curriculum=self.restart_curriculum)
 
     def __post_init__(self) -> None:
         _ = self.spec
@@ -92,6 +96,7 @@ def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
     return RunCommandConfig(condition=args.condition, seed=args.seed, trials=trials, out=args.out or "",
                             resume=args.resume or "", world=args.world, max_iterations=args.max_iterations,
                             memory=args.memory or "", extend=bool(args.resume) and args.trials is not None,
+                            layout=args.layout or "", restart_curriculum=args.restart_curriculum,
                             progress=args.progress, bag=args.bag or "", bag_storage=args.bag_storage,
                             bag_segment_trials=args.bag_segment_trials, bag_version=args.bag_version,
                             camera_rate_hz=args.camera_rate)
@@ -129,7 +134,14 @@ def register(subparsers: Any) -> None:
                         help="world (default: %(default)s)")
     parser.add_argument("--max-iterations", type=int, default=None, help="iteration cap (default: none)")
     parser.add_argument("--memory", default="", metavar="DIR",
-                        help="start from the memory/ folder DIR (graph and classes) on this world")
+                        help="start from the memory/ folder DIR (or a run folder) on this world; the run "
+                             "continues at the memory's iteration count and curriculum stage, trials counted afresh")
+    parser.add_argument("--restart-curriculum", action="store_true",
+                        help="with --memory: start the curriculum (iteration count) over instead")
+    parser.add_argument("--layout", choices=LAYOUT_NAMES, default=None,
+                        help="the world's layout: reference (the paper's) or twin (the twin's reachable layout "
+                             "and reset sampling); default: the condition file's [world] layout_name, else "
+                             "reference for discrete, twin for the twins")
     parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress display")
     parser.add_argument("--bag", default="", metavar="PATH",
                         help="record the run as a ROS 2 bag folder PATH (must not exist; default: no bag)")

@@ -7,20 +7,23 @@ the built world through ``observers_for``, so this module never needs to know ab
 
 from __future__ import annotations
 
+import dataclasses
+import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from architecture.config import CONDITION_NAMES, ConditionConfig, builtin_condition
-from architecture.config import load_condition as load_condition_file
+from architecture.config import CONDITION_NAMES, ConditionConfig, builtin_condition, load_condition_tables
 from architecture.events import RunObserver
 from architecture.perceptual_class import PerceptualClassConfig
 from architecture.run import ProgressCallback, RunConfig, RunResult, read_run_config, resume, run, run_rng
 from architecture.run_files import CONFIG_FILE, DONE_FILE, MEMORY_DIR, has_checkpoint
-from twin.env.factory import WORLD_NAMES, make_world
+from twin.env.factory import WORLD_NAMES, make_world, resolve_layout
 from twin.errors import ConfigError, check_int
 from twin.world.base import World
-from twin.world.config import WorldConfig
+from twin.world.config import LAYOUT_NAMES, WorldConfig
+
+LOG = logging.getLogger("emdb.experiment")
 
 #: Makes a run's observers once its world exists (the world is handed in so a recorder can attach to it).
 ObserverFactory = Callable[[World], Sequence[RunObserver]]
@@ -38,10 +41,14 @@ class RunSpec:
         resume: a run folder to continue ("" = start a new run).
         world: world name (see :data:`twin.env.factory.WORLD_NAMES`).
         max_iterations: iteration cap (None = none).
-        memory: a ``memory/`` folder to start from (lifelong transfer to this world).
+        memory: a ``memory/`` folder (or a run folder holding one) to start from (lifelong transfer to this
+            world); the run continues at the memory's iteration count and curriculum stage.
         extend: with ``resume``, take ``trials`` as the new target (otherwise the run keeps its own).
         condition_config: a condition given as a config (a study's variant); it replaces ``condition``.
         perceptual_class: point rules of the perceptual classes (None = the defaults).
+        layout: the world's layout, ``reference`` or ``twin`` ("" = the condition file's ``[world]`` choice, else
+            the world's own: reference for ``discrete``, twin for the twins).
+        restart_curriculum: with ``memory``, start the curriculum (iteration count) over on purpose.
     """
 
     condition: str = "full"
@@ -55,10 +62,18 @@ class RunSpec:
     extend: bool = False
     condition_config: ConditionConfig | None = None
     perceptual_class: PerceptualClassConfig | None = None
+    layout: str = ""
+    restart_curriculum: bool = False
 
     def __post_init__(self) -> None:
         if self.world not in WORLD_NAMES:
             raise ConfigError(f"world={self.world!r}: unknown world; allowed: {', '.join(WORLD_NAMES)}")
+        if self.layout not in ("", *LAYOUT_NAMES):
+            raise ConfigError(f"layout={self.layout!r}: unknown layout; allowed: {', '.join(LAYOUT_NAMES)}")
+        if self.layout == "reference" and self.world != "discrete":
+            raise ConfigError(f"layout='reference' with world={self.world!r}: the twin has only the 'twin' layout")
+        if self.restart_curriculum and not self.memory:
+            raise ConfigError("restart_curriculum: only with memory (a run from a fresh memory starts at stage 1)")
         check_int("run.seed", self.seed, 0)
         check_int("run.trials", self.trials, 1)
         check_int("run.max_iterations", self.max_iterations, 1, none_allowed=True)
@@ -70,12 +85,60 @@ def resolve_condition(name_or_path: str) -> ConditionConfig:
     Raises:
         ConfigError: neither a built-in name nor an existing file.
     """
+    return resolve_run_file(name_or_path)[0]
+
+
+def resolve_run_file(name_or_path: str) -> tuple[ConditionConfig, WorldConfig]:
+    """A built-in condition (with default world settings) or a condition TOML file with its optional ``[world]``
+    table (:meth:`twin.world.config.WorldConfig.from_dict` keys, e.g. ``layout_name = "twin"``).
+
+    Raises:
+        ConfigError: neither a built-in name nor an existing file, or a bad ``[world]`` table.
+    """
     if name_or_path in CONDITION_NAMES:
-        return builtin_condition(name_or_path)
+        return builtin_condition(name_or_path), WorldConfig()
     if Path(name_or_path).is_file():
-        return load_condition_file(name_or_path)
+        condition, tables = load_condition_tables(name_or_path, ("world",))
+        world = tables.get("world", {})
+        if not isinstance(world, dict):
+            raise ConfigError(f"condition={name_or_path!r}: world={world!r}: expected a table")
+        return condition, WorldConfig.from_dict(world)
     raise ConfigError(f"condition={name_or_path!r}: neither a condition ({', '.join(CONDITION_NAMES)}) "
                       "nor a TOML file")
+
+
+def memory_folder(path: str) -> str:
+    """The ``memory/`` folder ``path`` names: itself, or the ``memory/`` of the run folder ``path``."""
+    inner = Path(path) / MEMORY_DIR
+    return str(inner) if not has_checkpoint(Path(path)) and has_checkpoint(inner) else path
+
+
+def check_transfer(memory: str, condition: ConditionConfig, world_config: WorldConfig) -> None:
+    """Checks that a memory can continue under ``condition`` on a world with ``world_config``.
+
+    The memory's run folder (the parent of ``memory/``) records what it learned with; the percept bounds, the
+    task policies and the percept fields must be equal (the classes and nodes mean nothing otherwise). A
+    different layout is allowed, as a measured case, and logged as a warning.
+
+    Raises:
+        ConfigError: the percept bounds, the policies or the percept fields differ.
+    """
+    source = Path(memory).parent / CONFIG_FILE
+    if not source.is_file():
+        return
+    saved = read_run_config(source.parent)
+    old_world = WorldConfig.from_dict(saved.get("world_config") or {})
+    if old_world.percept != world_config.percept:
+        raise ConfigError(f"memory={memory!r}: learned with percept bounds {old_world.percept}, this world uses "
+                          f"{world_config.percept}; the bounds must be equal for a memory to transfer")
+    old_condition = saved.get("architecture", {})
+    for key in ("task_policies", "percept_fields"):
+        if key in old_condition and tuple(old_condition[key]) != tuple(getattr(condition, key)):
+            raise ConfigError(f"memory={memory!r}: learned with {key} {tuple(old_condition[key])}, this run has "
+                              f"{tuple(getattr(condition, key))}; they must be equal for a memory to transfer")
+    if old_world.layout_name and world_config.layout_name and old_world.layout_name != world_config.layout_name:
+        LOG.warning("memory %s was learned on the %s layout, continued on the %s layout: its perceptual classes "
+                    "may not cover this world's percepts", memory, old_world.layout_name, world_config.layout_name)
 
 
 def can_resume(run_dir: Path) -> bool:
@@ -91,7 +154,6 @@ def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
     Raises:
         RunFolderMissingError: ``spec.resume`` names no run folder with a checkpoint.
     """
-    world_config = WorldConfig()
     if spec.resume:
         saved = read_run_config(spec.resume)
         rng = run_rng(int(saved["seed"]))
@@ -103,11 +165,21 @@ def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
                           trials=spec.trials if spec.extend else None)
         finally:
             world.close()
-    condition = spec.condition_config if spec.condition_config is not None else resolve_condition(spec.condition)
+    if spec.condition_config is not None:
+        condition, world_config = spec.condition_config, WorldConfig()
+    else:
+        condition, world_config = resolve_run_file(spec.condition)
+    if spec.layout:
+        world_config = dataclasses.replace(world_config, layout_name=spec.layout)
+    world_config = resolve_layout(spec.world, world_config)
+    memory = memory_folder(spec.memory) if spec.memory else ""
+    if memory:
+        check_transfer(memory, condition, world_config)
     run_config = RunConfig(condition=condition, seed=spec.seed, trials=spec.trials,
                            max_iterations=spec.max_iterations, out_dir=spec.out, world=spec.world,
-                           world_config=world_config.to_dict(), memory_from=spec.memory,
-                           perceptual_class=spec.perceptual_class or PerceptualClassConfig())
+                           world_config=world_config.to_dict(), memory_from=memory,
+                           perceptual_class=spec.perceptual_class or PerceptualClassConfig(),
+                           restart_curriculum=spec.restart_curriculum)
     rng = run_rng(spec.seed)
     world = make_world(spec.world, world_config, rng)
     try:

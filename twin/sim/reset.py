@@ -1,28 +1,23 @@
-"""Reset randomisation of the twin: the discrete world's draws, mapped into the twin's reachable layout.
+"""Reset randomisation of the twin: the shared draws of :mod:`twin.world.arrangement`, given physical bodies.
 
-Draw order (all from the run's generator): scale side and position; the number of collection fruits and, per
-fruit, shape, size and a collision-free spot; the extra-fruit chance, its shape, size and spot; the
-start-holding chance; the button light. Spot choices for the extra fruit are the discrete world's (centre spots
-excluded in the place stage).
+The sampling itself (positions, shapes, sizes, spots, draw order) lives in the world layer so the discrete world
+can take the same layout; here each drawn fruit only gets its mass from the layout's density.
 """
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import Final, Literal
 
 import numpy as np
 
-from twin.sim.config import TwinLayout
-from twin.sim.scene import FruitShape, FruitSpec, fruit_spec
+from twin.sim.scene import FruitSpec, fruit_spec
+from twin.world.arrangement import EXTRA_SPOTS, FruitDraw, Spot, centre_spot_xy, draw_collection_fruits, draw_layout
 from twin.world.config import WorldConfig
 from twin.world.task import Stage
+from twin.world.twin_layout import TwinLayout
 
-Spot = Literal["centre_left", "centre_right", "basket_accept", "basket_reject", "scale", "table"]
-#: Extra-fruit spots, in the discrete world's order (centre SIM-left, centre SIM-right, accept, reject, scale).
-EXTRA_SPOTS: Final[tuple[Spot, ...]] = ("centre_left", "centre_right", "basket_accept", "basket_reject", "scale")
-MAX_SPOT_TRIES: Final[int] = 200
+__all__ = ["EXTRA_SPOTS", "Arrangement", "FruitPlacement", "Spot", "centre_spot_xy", "collection_fruits",
+           "draw_arrangement"]
 
 
 @dataclass(frozen=True)
@@ -51,79 +46,18 @@ class Arrangement:
     button_light: bool
 
 
-def centre_spot_xy(layout: TwinLayout, side: Literal["left", "right"]) -> tuple[float, float]:
-    """Planar position of the centre spot on ``side`` of the midline (REP-103: left = +y)."""
-    sign = 1.0 if side == "left" else -1.0
-    return (layout.centre_distance_m * math.cos(layout.centre_angle_rad),
-            sign * layout.centre_distance_m * math.sin(layout.centre_angle_rad))
-
-
-def _draw_spec(rng: np.random.Generator, layout: TwinLayout) -> FruitSpec:
-    shape: FruitShape = "sphere" if rng.uniform() < layout.sphere_probability else "cylinder"
-    return fruit_spec(shape, float(rng.uniform(*layout.fruit_size_m)), layout.fruit_density_kg_m3)
-
-
-def _clear(xy: tuple[float, float], radius: float, taken: list[tuple[float, float, float]],
-           scale_xy: tuple[float, float], layout: TwinLayout) -> bool:
-    gap = layout.fruit_clearance_m
-    if xy[0] - radius < layout.table_front_x_m + gap:
-        return False
-    half = layout.scale_size_m / 2 + radius + gap
-    if abs(xy[0] - scale_xy[0]) < half and abs(xy[1] - scale_xy[1]) < half:
-        return False
-    return all(math.hypot(xy[0] - x, xy[1] - y) >= radius + r + gap for x, y, r in taken)
-
-
-def _collection_xy(rng: np.random.Generator, layout: TwinLayout, radius: float,
-                   taken: list[tuple[float, float, float]], scale_xy: tuple[float, float]) -> tuple[float, float]:
-    xy = (0.0, 0.0)
-    for _ in range(MAX_SPOT_TRIES):
-        sign = 1.0 if rng.uniform() < 0.5 else -1.0
-        distance = float(rng.uniform(*layout.collection_distance_m))
-        angle = sign * float(rng.uniform(*layout.collection_angle_rad))
-        xy = (distance * math.cos(angle), distance * math.sin(angle))
-        if _clear(xy, radius, taken, scale_xy, layout):
-            return xy
-    return xy  # an exhausted search keeps the last draw (fruit may touch; physics separates them)
+def _placement(fruit: FruitDraw, layout: TwinLayout) -> FruitPlacement:
+    return FruitPlacement(fruit_spec(fruit.shape, fruit.size_m, layout.fruit_density_kg_m3), fruit.spot, fruit.xy_m)
 
 
 def collection_fruits(rng: np.random.Generator, layout: TwinLayout, count: int,
                       taken: list[tuple[float, float, float]], scale_xy: tuple[float, float]) -> list[FruitPlacement]:
     """Draws ``count`` fruits on free spots of the collection area (``taken`` is extended with them)."""
-    placements = []
-    for _ in range(count):
-        spec = _draw_spec(rng, layout)
-        xy = _collection_xy(rng, layout, spec.size_m / 2, taken, scale_xy)
-        taken.append((xy[0], xy[1], spec.size_m / 2))
-        placements.append(FruitPlacement(spec, "table", xy))
-    return placements
-
-
-def spot_xy(spot: Spot, layout: TwinLayout, scale_xy: tuple[float, float]) -> tuple[float, float]:
-    """Planar position of a named spot."""
-    if spot == "centre_left":  # the SIM's left = REP-103 +y
-        return centre_spot_xy(layout, "left")
-    if spot == "centre_right":
-        return centre_spot_xy(layout, "right")
-    if spot == "basket_accept":
-        return (layout.basket_x_m, layout.basket_lateral_m)
-    if spot == "basket_reject":
-        return (layout.basket_x_m, -layout.basket_lateral_m)
-    return scale_xy
+    return [_placement(f, layout) for f in draw_collection_fruits(rng, layout, count, taken, scale_xy)]
 
 
 def draw_arrangement(rng: np.random.Generator, config: WorldConfig, layout: TwinLayout, stage: Stage) -> Arrangement:
-    """Draws a reset layout (see the module docstring for the draw order)."""
-    reset = config.reset
-    sign = 1.0 if rng.uniform() < 0.5 else -1.0
-    scale_xy = (float(rng.uniform(*layout.scale_x_m)), sign * float(rng.uniform(*layout.scale_lateral_m)))
-    taken: list[tuple[float, float, float]] = []
-    fruits = collection_fruits(rng, layout, int(rng.integers(0, reset.max_initial_fruits + 1)), taken, scale_xy)
-    if rng.uniform() < reset.extra_fruit_probability:
-        spec = _draw_spec(rng, layout)
-        spots = EXTRA_SPOTS[2:] if stage == Stage.PLACE else EXTRA_SPOTS
-        spot = spots[int(rng.integers(0, len(spots)))]
-        fruits.append(FruitPlacement(spec, spot, spot_xy(spot, layout, scale_xy)))
-    hold = bool(rng.uniform() < reset.start_holding_probability) and bool(fruits)
-    light = bool(rng.uniform() < reset.button_on_probability)
-    return Arrangement(scale_xy, tuple(fruits), hold, light)
+    """Draws a reset layout (:func:`twin.world.arrangement.draw_layout`) with the fruits' physical specs."""
+    drawn = draw_layout(rng, config.reset, layout, stage)
+    return Arrangement(drawn.scale_xy_m, tuple(_placement(f, layout) for f in drawn.fruits), drawn.hold_closest,
+                       drawn.button_light)

@@ -10,9 +10,15 @@ from __future__ import annotations
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Final
 
 from twin.errors import ConfigError, check_flag, check_int, check_number, check_pair
+from twin.world.twin_layout import TwinLayout
+
+#: The discrete world's geometries: the paper-era reference's (default) or the twin's reachable layout.
+LAYOUT_NAMES: Final[tuple[str, ...]] = ("reference", "twin")
+#: ``layout_name`` values: a layout, or "" for the world's native one (the discrete world's is ``reference``).
+LAYOUT_CHOICES: Final[tuple[str, ...]] = ("", *LAYOUT_NAMES)
 
 
 @dataclass(frozen=True)
@@ -155,8 +161,12 @@ class WorldConfig:
     Attributes:
         percept: normalisation bounds.
         stages: curriculum thresholds.
-        layout: geometry.
+        layout: the reference geometry (used by the discrete world when ``layout_name`` is ``reference``).
         reset: reset and policy randomisation.
+        layout_name: which geometry the discrete world uses, ``reference`` (the paper's) or ``twin``
+            (``twin_layout``, with the twin's reset sampling, so its percepts match the PyBullet twin's); ""
+            (default) is the world's native layout: ``reference`` for the discrete world, ``twin`` for the twin.
+        twin_layout: the twin's layout (the PyBullet twin always uses it).
         redraw_scale_state_each_test: paper-era behaviour (True) draws a new verdict at every test; HEAD keeps
             the verdict until a correct classification.
         position_tolerance: tolerance used for "exactly on a centre spot" comparisons of stored coordinates.
@@ -166,14 +176,19 @@ class WorldConfig:
     stages: StageConfig = field(default_factory=StageConfig)
     layout: LayoutConfig = field(default_factory=LayoutConfig)
     reset: ResetConfig = field(default_factory=ResetConfig)
+    layout_name: str = ""
+    twin_layout: TwinLayout = field(default_factory=TwinLayout)
     redraw_scale_state_each_test: bool = True
     position_tolerance: float = 1e-9
 
     def __post_init__(self) -> None:
         for name, kind in (("percept", PerceptBounds), ("stages", StageConfig), ("layout", LayoutConfig),
-                           ("reset", ResetConfig)):
+                           ("reset", ResetConfig), ("twin_layout", TwinLayout)):
             if not isinstance(getattr(self, name), kind):
                 raise ConfigError(f"world.{name}={getattr(self, name)!r}: expected {kind.__name__}")
+        if self.layout_name not in LAYOUT_CHOICES:
+            raise ConfigError(f"world.layout_name={self.layout_name!r}: allowed: {', '.join(LAYOUT_NAMES)} "
+                              "(or \"\" for the world's own)")
         check_flag("world.redraw_scale_state_each_test", self.redraw_scale_state_each_test)
         check_number("world.position_tolerance", self.position_tolerance, 0.0)
 
@@ -181,7 +196,7 @@ class WorldConfig:
     def from_dict(data: dict[str, Any]) -> WorldConfig:
         """Builds a config from a nested dict (e.g. a TOML table), rejecting unknown keys by name."""
         sections: dict[str, type] = {"percept": PerceptBounds, "stages": StageConfig, "layout": LayoutConfig,
-                                     "reset": ResetConfig}
+                                     "reset": ResetConfig, "twin_layout": TwinLayout}
         kwargs: dict[str, Any] = {}
         allowed = {f.name for f in dataclasses.fields(WorldConfig)}
         for key, value in data.items():

@@ -1,7 +1,8 @@
 """The discrete-event fruit shop: objects in polar coordinates, the eight policies as instant state changes.
 
 Behaviour follows the paper-era reference simulator (``reference-world.md`` sections 1-5); the bookkeeping and
-reward rules live in :class:`twin.world.task.FruitShopTask`, shared with the embodied twin.
+reward rules live in :class:`twin.world.task.FruitShopTask`, shared with the embodied twin. The geometry is the
+reference's (default) or the twin's (:mod:`twin.world.arrangement`, the same draws as the twin's reset).
 """
 
 from __future__ import annotations
@@ -13,8 +14,10 @@ from typing import Any, Literal
 
 import numpy as np
 
+from twin.world.arrangement import FruitDraw, basket_xy, centre_spot_xy, draw_collection_fruits, draw_layout
 from twin.world.base import Observation, PolicyOutcome, TaskWorld
 from twin.world.config import WorldConfig
+from twin.world.frames import polar_from_xy, rep_xy, sim_polar
 from twin.world.percept import FruitView, SceneView, encode_percept
 from twin.world.task import FruitShopTask, Situation, Stage
 
@@ -34,13 +37,42 @@ class Fruit:
     size_m: float
 
 
-def polar_from_xy(x_m: float, y_m: float) -> tuple[float, float]:
-    """Returns (distance, angle) of a table point with x lateral and y forward (angle = atan(x / y))."""
-    return math.hypot(x_m, y_m), math.atan(x_m / y_m)
+@dataclass(frozen=True)
+class FixedSpots:
+    """Where the discrete world's policies put a fruit, in SIM polar coordinates (from the chosen layout).
+
+    Attributes:
+        centre_distance_m: distance of the two table-centre spots.
+        centre_angle_rad: |angle| of the centre spots.
+        basket_distance_m: distance of both baskets.
+        accept_angle_rad: angle of the accept basket (negative = the robot's left).
+        reject_angle_rad: angle of the reject basket.
+    """
+
+    centre_distance_m: float
+    centre_angle_rad: float
+    basket_distance_m: float
+    accept_angle_rad: float
+    reject_angle_rad: float
+
+
+def fixed_spots(config: WorldConfig) -> FixedSpots:
+    """The spots of ``config``'s layout: the reference's constants, or the twin layout's positions in SIM polar."""
+    if config.layout_name == "twin":
+        twin = config.twin_layout
+        centre = sim_polar(*centre_spot_xy(twin, "right"))
+        accept, reject = sim_polar(*basket_xy(twin, True)), sim_polar(*basket_xy(twin, False))
+        return FixedSpots(centre[0], centre[1], accept[0], accept[1], reject[1])
+    layout = config.layout
+    return FixedSpots(layout.centre_distance_m, layout.centre_angle_rad, layout.basket_distance_m,
+                      layout.accept_basket_angle_rad, layout.reject_basket_angle_rad)
 
 
 class DiscreteEventWorld(TaskWorld):
     """The fast fruit-shop world used for the paper's experiments.
+
+    With ``config.layout_name == "twin"`` it takes the twin's layout: the twin's reset sampling and spots, so its
+    percepts follow the PyBullet twin's distribution (a memory learned here transfers; ``docs/design.md``).
 
     Args:
         config: world constants.
@@ -58,6 +90,7 @@ class DiscreteEventWorld(TaskWorld):
         self.button_light = False
         self.scale_distance_m = 0.0
         self.scale_angle_rad = 0.0
+        self.spots = fixed_spots(self.config)
         self._policies: dict[str, Callable[[], PolicyOutcome]] = {
             "pick_fruit": self._pick,
             "test_fruit": self._test,
@@ -71,12 +104,20 @@ class DiscreteEventWorld(TaskWorld):
 
     # ----------------------------------------------------------------- World contract
     def reset(self, seed: int | None = None) -> Observation:
-        """Randomises a new trial in the reference's draw order (scale, fruits, extra fruit, holding, button)."""
+        """Randomises a new trial: the reference's draws in its order (scale, fruits, extra fruit, holding, button),
+        or with ``layout_name="twin"`` the twin's (:func:`twin.world.arrangement.draw_layout`)."""
         self._reseed(seed)
-        layout, reset = self.config.layout, self.config.reset
-        rng = self.rng
         self._release()
         self.task.reset()
+        if self.config.layout_name == "twin":
+            self._reset_twin_layout()
+        else:
+            self._reset_reference_layout()
+        return self._observe("reset", PolicyOutcome(True))
+
+    def _reset_reference_layout(self) -> None:
+        layout, reset = self.config.layout, self.config.reset
+        rng = self.rng
         sx = rng.uniform(*layout.weighing_x_m)
         sy = rng.uniform(*layout.weighing_y_m)
         self.scale_distance_m, self.scale_angle_rad = polar_from_xy(sx, sy)
@@ -87,11 +128,16 @@ class DiscreteEventWorld(TaskWorld):
             distance, angle = spots[int(rng.integers(0, len(spots)))]
             self.fruits.append(Fruit(distance, angle, size))
         if rng.uniform() < reset.start_holding_probability and self.fruits:
-            closest = self.closest_fruit_index()
-            assert closest is not None
-            self._grasp(closest)
+            self._grasp_closest()
         self.button_light = bool(rng.uniform() < reset.button_on_probability)
-        return self._observe("reset", PolicyOutcome(True))
+
+    def _reset_twin_layout(self) -> None:
+        drawn = draw_layout(self.rng, self.config.reset, self.config.twin_layout, self.stage)
+        self.scale_distance_m, self.scale_angle_rad = sim_polar(*drawn.scale_xy_m)
+        self.fruits = [self._fruit_at(f) for f in drawn.fruits]
+        if drawn.hold_closest:
+            self._grasp_closest()
+        self.button_light = drawn.button_light
 
     def close(self) -> None:
         """Nothing to release."""
@@ -114,9 +160,9 @@ class DiscreteEventWorld(TaskWorld):
 
     def on_centre_spot(self, fruit: Fruit) -> bool:
         """True when ``fruit`` sits exactly on one of the two table-centre spots."""
-        layout, tol = self.config.layout, self.config.position_tolerance
-        return (math.isclose(fruit.distance_m, layout.centre_distance_m, abs_tol=tol)
-                and math.isclose(abs(fruit.angle_rad), layout.centre_angle_rad, abs_tol=tol))
+        tol = self.config.position_tolerance
+        return (math.isclose(fruit.distance_m, self.spots.centre_distance_m, abs_tol=tol)
+                and math.isclose(abs(fruit.angle_rad), self.spots.centre_angle_rad, abs_tol=tol))
 
     def scene_view(self) -> SceneView:
         """Returns what perception sees now."""
@@ -150,16 +196,26 @@ class DiscreteEventWorld(TaskWorld):
         distance, angle = polar_from_xy(x, y)
         return Fruit(distance, angle, size)
 
+    @staticmethod
+    def _fruit_at(drawn: FruitDraw) -> Fruit:
+        distance, angle = sim_polar(*drawn.xy_m)
+        return Fruit(distance, angle, drawn.size_m)
+
     def _extra_fruit_spots(self) -> list[tuple[float, float]]:
-        layout = self.config.layout
-        baskets = [(layout.basket_distance_m, layout.accept_basket_angle_rad),
-                   (layout.basket_distance_m, layout.reject_basket_angle_rad),
+        spots = self.spots
+        baskets = [(spots.basket_distance_m, spots.accept_angle_rad),
+                   (spots.basket_distance_m, spots.reject_angle_rad),
                    (self.scale_distance_m, self.scale_angle_rad)]
         if self.stage == Stage.PLACE:
             return baskets
-        centre = [(layout.centre_distance_m, -layout.centre_angle_rad),
-                  (layout.centre_distance_m, layout.centre_angle_rad)]
+        centre = [(spots.centre_distance_m, -spots.centre_angle_rad),
+                  (spots.centre_distance_m, spots.centre_angle_rad)]
         return centre + baskets
+
+    def _grasp_closest(self) -> None:
+        closest = self.closest_fruit_index()
+        assert closest is not None
+        self._grasp(closest)
 
     def _grasp(self, index: int) -> None:
         self.held = index
@@ -193,16 +249,16 @@ class DiscreteEventWorld(TaskWorld):
         return PolicyOutcome(True)
 
     def _sort(self, accept: bool) -> PolicyOutcome:
-        layout = self.config.layout
-        angle = layout.accept_basket_angle_rad if accept else layout.reject_basket_angle_rad
+        spots = self.spots
+        angle = spots.accept_angle_rad if accept else spots.reject_angle_rad
         if self.task.scale_active:
             tested = self.task.tested_fruit
             assert tested is not None
             fruit = self.fruits[tested]
-            fruit.distance_m, fruit.angle_rad = layout.basket_distance_m, angle
+            fruit.distance_m, fruit.angle_rad = spots.basket_distance_m, angle
             self.task.on_sort_from_scale(accept)
         else:
-            self._move_held(layout.basket_distance_m, angle)
+            self._move_held(spots.basket_distance_m, angle)
         return PolicyOutcome(True)
 
     def _accept(self) -> PolicyOutcome:
@@ -219,14 +275,19 @@ class DiscreteEventWorld(TaskWorld):
         return PolicyOutcome(True)
 
     def _place(self) -> PolicyOutcome:
-        layout = self.config.layout
-        angle = layout.centre_angle_rad if self.left_hand else -layout.centre_angle_rad
-        self._move_held(layout.centre_distance_m, angle)
+        spots = self.spots  # across the midline (SIM positive = right), for the other hand to pick
+        angle = spots.centre_angle_rad if self.left_hand else -spots.centre_angle_rad
+        self._move_held(spots.centre_distance_m, angle)
         return PolicyOutcome(True)
 
     def _ask_nicely(self) -> PolicyOutcome:
         count = int(self.rng.integers(1, self.config.reset.ask_nicely_max_fruits + 1))
-        self.fruits = [self._collection_fruit() for _ in range(count)]
+        if self.config.layout_name == "twin":
+            scale_xy = rep_xy(self.scale_distance_m, self.scale_angle_rad)
+            drawn = draw_collection_fruits(self.rng, self.config.twin_layout, count, [], scale_xy)
+            self.fruits = [self._fruit_at(f) for f in drawn]
+        else:
+            self.fruits = [self._collection_fruit() for _ in range(count)]
         self.rng.uniform()  # the reference always draws the extra-fruit chance, and adds none
         return PolicyOutcome(True)
 
