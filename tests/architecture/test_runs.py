@@ -7,6 +7,7 @@ from pathlib import Path
 
 import pytest
 
+from architecture.checkpoint import read_loop
 from architecture.config import CONDITION_NAMES, builtin_condition, load_condition
 from architecture.errors import ArchitectureConfigError
 from architecture.run import RunConfig, resume, run, run_rng
@@ -82,7 +83,7 @@ def _rows(path: Path) -> list[list[str]]:
 
 def test_transferred_memory_continues_at_its_stage_and_iteration(tmp_path: Path) -> None:
     _run(tmp_path / "old", "full", seed=2, trials=15)
-    old_loop = json.loads((tmp_path / "old" / "memory" / "loop.json").read_text())
+    old_loop = read_loop(tmp_path / "old" / "memory")
     old_iteration = int(old_loop["agent"]["iteration"])
     assert old_iteration > 200 and old_loop["stage"] == 4  # SHORT: classify stage after iteration 200
     result = _run(tmp_path / "new", "full", seed=5, trials=3, memory_from=str(tmp_path / "old" / "memory"))
