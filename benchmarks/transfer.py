@@ -13,8 +13,8 @@ Measures iterations per trial over the first ``--target-trials`` trials on the n
 Every run is an ordinary run folder under ``--out`` made by :func:`twin.experiment.runs.execute_run` (a transfer is
 ``RunSpec.memory``, which continues at the memory's stage and iteration count); a finished folder is skipped and an
 interrupted one resumed, so the script can be re-run after Ctrl-C. Writes ``transfer.md`` and ``transfer.json``
-to ``--out``. The ``emdb study`` framework (issue 10) was not on main when this was written; this script is the
-study until then.
+to ``--out``. The ``emdb study`` framework (issue 10) was not on main when this was written, and its study files
+do not chain one run's memory into another; this script is the transfer study until they do.
 
     .venv/bin/python benchmarks/transfer.py --seeds 0 1 2 --out runs/transfer --jobs 2
 """
