@@ -54,8 +54,9 @@ GRASP_STATUSES: Final[tuple[str, ...]] = ("attached", "too_far", "hand_busy", "n
 ATTACH_TOLERANCE_M: Final[float] = 0.005
 #: Relative slack of :func:`check_limits` on velocity and acceleration limits (numerical noise of sampled profiles).
 LIMIT_SLACK: Final[float] = 1e-3
-#: Absolute slack of :func:`check_limits` on position limits.
-POSITION_SLACK: Final[float] = 1e-6
+#: Absolute slack of :func:`check_limits` on position limits (m or rad): a joint resting on its limit is measured
+#: up to about this far beyond it, and a trajectory starting there must not be refused.
+POSITION_SLACK: Final[float] = 1e-3
 
 
 def _vector(value: object, length: int, what: str) -> Array:
