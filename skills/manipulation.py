@@ -97,7 +97,7 @@ def carry_to(context: SkillContext, side: Side, centre_m: tuple[float, float, fl
     chain = context.kinematics.chains[side]
     goal = np.asarray(centre_m, dtype=np.float64)
     touching = (*allowed, held.name)
-    q = plan_palm(context, side, goal - axis * float(np.linalg.norm(offset)), touching, axis=axis)
+    q = plan_palm(context, side, tuple(goal - axis * float(np.linalg.norm(offset))), touching, axis=axis)
     fingers = chain.palm_pose(q).rotation[:, 1]
     for _ in range(2):
         rotation = chain.palm_pose(q).rotation

@@ -6,9 +6,9 @@ default: at 60 Hz the target steps made the joints jump each update, 1.42 x the 
 step): the desired positions and velocities of :func:`skills.trajectory.interpolate`, motor force capped at the
 URDF effort, position gain 0.3. At ``monitor_rate_hz`` a contact of the robot with a body that is neither held
 nor allowed, pushing harder than ``contact_force_n``, stops the robot (status ``collision``), as do ``stop()``
-(``cancelled``) and the end of the goal time tolerance (``timed_out``). Grasps: ``attach`` refuses unless the fruit lies within
-``attach_tolerance_m`` of the hand's power-grasp position (:mod:`skills.hand`, palm frame from Pinocchio forward
-kinematics of the measured joints), then pulls it onto the palm and fixes it with a constraint expressed in the
+(``cancelled``) and the end of the goal time tolerance (``timed_out``). Grasps: ``attach`` refuses unless the fruit
+lies within ``attach_tolerance_m`` of the hand's power-grasp position (:mod:`skills.hand`, palm frame from Pinocchio
+forward kinematics of the measured joints), then pulls it onto the palm and fixes it with a constraint expressed in the
 hand link's COM frame; the hand-object collision pair is off while held and comes back ``release_wait_s`` after a
 release. The button toggles its light on each press of its spring cap; the scale reads the mass resting on it
 from contact normal forces and is active at ``scale_active_kg`` or more.
@@ -88,6 +88,7 @@ class PyBulletDriver(DriverContextMixin):
         self._stop = threading.Event()
         self._owner = threading.get_ident()
         self._held: dict[Side, tuple[str, int]] = {}
+        self._pins: dict[str, int] = {}  # fruits an operator holds still in the air (scene control)
         self._collision_restore: list[tuple[float, int]] = []  # (time, body) pairs to re-enable with the hands
         self._light = False
         self._button_was_pressed = False
@@ -338,6 +339,8 @@ class PyBulletDriver(DriverContextMixin):
         for other in SIDES:
             if self.held_object(other) == object_name:
                 self._drop_constraint(other)
+        if object_name in self._pins:
+            pb.removeConstraint(self._pins.pop(object_name), physicsClientId=self._client)
         body = self._body(object_name)
         pb.resetBasePositionAndOrientation(body, list(held_centre_m(point, normal, found)),
                                            list(found.orientation_xyzw), physicsClientId=self._client)
@@ -485,8 +488,18 @@ class PyBulletDriver(DriverContextMixin):
         """Measured positions of ``names`` (scene control and tests; skills use :meth:`joint_state`)."""
         return self._positions(names)
 
+    def pin(self, name: str) -> None:
+        """Holds fruit ``name`` still where it is until a hand grasps it (scene control: an operator's hand)."""
+        body = self._body(name)
+        position, orientation = pb.getBasePositionAndOrientation(body, physicsClientId=self._client)
+        self._pins[name] = pb.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
+                                               [0, 0, 0, 1], orientation, physicsClientId=self._client)
+
     def release_all(self) -> None:
-        """Drops every grasp immediately and restores hand collisions (scene control for resets)."""
+        """Drops every grasp and pin immediately and restores hand collisions (scene control for resets)."""
+        for constraint in self._pins.values():
+            pb.removeConstraint(constraint, physicsClientId=self._client)
+        self._pins.clear()
         for side in SIDES:
             name = self._drop_constraint(side)
             if name is not None and name in self.scene.fruits:

@@ -45,7 +45,6 @@ from twin.world.frames import sim_polar
 from twin.world.percept import FruitView, SceneView, encode_percept
 from twin.world.task import FruitShopTask, Situation
 
-
 LOG = logging.getLogger("emdb.twin")
 #: A fruit whose bottom is within this of the scale plate's top rests on the plate.
 ON_PLATE_M: Final[float] = 0.02
