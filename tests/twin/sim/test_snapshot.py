@@ -14,7 +14,7 @@ from twin.sim.snapshot import SnapshotConfig, take_snapshots
 
 
 def test_snapshot_writes_one_png_per_view(tmp_path: Path) -> None:
-    written = take_snapshots(SnapshotConfig(out=tmp_path, seed=2, width=96, height=72, views=("top", "front")))
+    written = take_snapshots(SnapshotConfig(out=tmp_path, seed=2, width=96, height=72, views=("top", "front"))).files
     assert [p.name for p in written] == ["top.png", "front.png"]
     image = matplotlib.image.imread(written[0])
     assert image.shape[:2] == (72, 96)
