@@ -19,7 +19,8 @@ from twin.world.task import Stage
 
 #: A policy sequence that meets every policy's precondition on most layouts (all eight policies).
 SEQUENCE: tuple[str, ...] = ("ask_nicely", "pick_fruit", "change_hands", "place_fruit", "pick_fruit", "test_fruit",
-                             "accept_fruit", "pick_fruit", "discard_fruit", "press_button")
+                             "accept_fruit", "pick_fruit", "discard_fruit", "accept_fruit", "pick_fruit",
+                             "discard_fruit", "press_button")
 
 
 @dataclass
