@@ -15,7 +15,7 @@ import numpy as np
 import pytest
 
 from skills.config import MotionConfig
-from skills.driver import BASE_FRAME, OBJECT_KINDS, JointTrajectory, RobotDriver, TrajectoryPoint
+from skills.driver import BASE_FRAME, OBJECT_KINDS, Detection, JointTrajectory, RobotDriver, TrajectoryPoint
 from skills.errors import DriverDisconnected, TrajectoryError, UnknownName
 from skills.hand import held_centre_m
 from skills.kinematics import RobotKinematics, Side, chain_joint_names, raw_robot_urdf
@@ -211,11 +211,11 @@ def test_failure_paths_raise_typed_errors(driver: RobotDriver) -> None:
     with pytest.raises(UnknownName):
         driver.joint_state(["no_such_joint"])
     with pytest.raises(UnknownName):
-        driver.execute(JointTrajectory(("no_such_joint",), (TrajectoryPoint(1.0, [0.0]),), [0.1]))
+        driver.execute(JointTrajectory(("no_such_joint",), (TrajectoryPoint(1.0, np.zeros(1)),), np.full(1, 0.1)))
     with pytest.raises(TrajectoryError):
-        JointTrajectory(("a", "b"), (TrajectoryPoint(1.0, [0.0]),), [0.1, 0.1])
+        JointTrajectory(("a", "b"), (TrajectoryPoint(1.0, np.zeros(1)),), np.full(2, 0.1))
     with pytest.raises(TrajectoryError):
-        JointTrajectory(("a",), (TrajectoryPoint(1.0, [0.0]), TrajectoryPoint(0.5, [0.1])), [0.1])
+        JointTrajectory(("a",), (TrajectoryPoint(1.0, np.zeros(1)), TrajectoryPoint(0.5, np.ones(1))), np.full(1, 0.1))
     assert driver.attach("left", "no_such_object").status == "not_graspable"
     assert driver.release("left") is None
 
@@ -259,7 +259,7 @@ def test_attach_in_the_grasp_region_holds_carries_and_releases(made: DriverUnder
     request = FruitRequest(0.06)
     probe = _fruit_probe(request)
     centre = held_centre_m(palm, normal, probe) + normal * 0.002  # 2 mm off the palm: inside the tolerance
-    name = made.operator.place_fruit(request, centre)
+    name = made.operator.place_fruit(request, tuple(float(v) for v in centre))
     result = driver.attach(side, name)
     assert result.ok, result.message
     assert driver.held_object(side) == name and result.distance_m <= 0.005
@@ -299,7 +299,6 @@ def test_the_operator_switches_the_fake_light(made: DriverUnderTest, driver: Rob
     assert not driver.button_light()
 
 
-def _fruit_probe(request: FruitRequest):  # type: ignore[no-untyped-def]
-    from skills.driver import Detection
+def _fruit_probe(request: FruitRequest) -> Detection:
     height = request.size_m if request.shape == "sphere" else request.size_m * 0.8
     return Detection("probe", "fruit", np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]), request.size_m, height, 0.0)

@@ -12,11 +12,12 @@ from skills.config import MotionConfig
 from skills.fake_driver import FakeOperator, KinematicDriver
 from skills.handover import ChangeHands
 from skills.interaction import AskNicely, PressButton
+from skills.kinematics import Side
 from skills.operator import FruitRequest
 from skills.pick_place import PickFruit, PlaceFruit, SortFruit, TestFruit
 
 TABLE_Z = 0.75
-SPOTS = {"left": (0.42, 0.07), "right": (0.42, -0.07)}
+SPOTS: dict[Side, tuple[float, float]] = {"left": (0.42, 0.07), "right": (0.42, -0.07)}
 
 
 @pytest.fixture(scope="module")

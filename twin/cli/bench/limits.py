@@ -11,11 +11,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from twin.env.gym_env import iteration_for_stage
 from twin.sim.config import TwinConfig
 from twin.sim.embodied import EmbodiedWorld
 from twin.world.config import WorldConfig
-from twin.world.task import Stage
+from twin.world.task import Stage, iteration_for_stage
 
 #: A policy sequence that meets every policy's precondition on most layouts (all eight policies).
 SEQUENCE: tuple[str, ...] = ("ask_nicely", "pick_fruit", "change_hands", "place_fruit", "pick_fruit", "test_fruit",
