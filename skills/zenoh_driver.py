@@ -15,6 +15,7 @@ counted in :attr:`ZenohDriver.stats`, never raised.
 
 from __future__ import annotations
 
+import json
 import logging
 import math
 import os
@@ -23,7 +24,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Final, Literal
+from typing import Any, Final, Literal, cast
 
 import numpy as np
 
@@ -118,6 +119,9 @@ class ZenohDriver(DriverContextMixin):
         self._names: tuple[str, ...] = ()
         self._stop = threading.Event()
         self._active: tuple[str, ...] = ()
+        self._feedback: tuple[tuple[str, ...], FeedbackCallback] | None = None
+        self._state_listeners: list[Callable[[JointState], None]] = []
+        self._received: list[JointState] = []
 
     # ------------------------------------------------------------------ lifecycle
     @property
@@ -184,12 +188,16 @@ class ZenohDriver(DriverContextMixin):
         return False
 
     def _declare(self, session: Any) -> None:
+        import zenoh
+
         topics: dict[str, str] = {keys.JOINT_STATES: m.JOINT_STATE, keys.CLOCK: m.CLOCK, keys.DETECTIONS: m.DETECTIONS,
                                   keys.SCALE: m.SCALE_READING, keys.BUTTON_LIGHT: m.BOOL}
         for key, type_name in topics.items():
             self._handles.append(session.declare_subscriber(key, self._subscriber(key, type_name)))
         for controller in keys.CONTROLLERS:
-            self._publishers[controller] = session.declare_publisher(keys.trajectory_key(controller))
+            self._publishers[controller] = session.declare_publisher(
+                keys.trajectory_key(controller), congestion_control=zenoh.CongestionControl.BLOCK,
+                reliability=zenoh.Reliability.RELIABLE)
 
     def _subscriber(self, key: str, type_name: str) -> Callable[[Any], None]:
         def handle(sample: Any) -> None:
@@ -211,10 +219,27 @@ class ZenohDriver(DriverContextMixin):
                 if key == keys.JOINT_STATES:
                     self._time_s = max(self._time_s, value.stamp_s)
                     self._state_wall_s = time.monotonic()
+                    if self._state_listeners:
+                        self._received.append(value)
                 elif key == keys.CLOCK:
                     self._time_s = max(self._time_s, convert.seconds(msg.clock))
                 self._changed.notify_all()
+            watcher = self._feedback
+            if key == keys.JOINT_STATES and watcher is not None:
+                self._notify(watcher, value)
         return handle
+
+    def _notify(self, watcher: tuple[tuple[str, ...], FeedbackCallback], state: JointState) -> None:
+        names, callback = watcher
+        try:
+            index = [state.names.index(n) for n in names]
+        except ValueError:
+            return
+        try:
+            callback(JointState(state.stamp_s, state.frame_id, names, state.positions[index],
+                                state.velocities[index], state.efforts[index]))
+        except Exception:  # noqa: BLE001 - a callback's bug must not kill the transport thread
+            LOG.exception("execute feedback callback failed")
 
     def close(self) -> None:
         """Stops any motion and closes the session; idempotent. Holding hands keep holding."""
@@ -272,20 +297,44 @@ class ZenohDriver(DriverContextMixin):
             raise SkillsConfigError(f"{key}: the robot refused the request: {reply.err.payload.to_bytes().decode()}")
         return None
 
-    def _step(self, duration_s: float) -> str | None:
-        """One lockstep step; returns the collision reported ("" none) or None on a lost link."""
+    def _step(self, duration_s: float) -> bool:
+        """One lockstep step; False on a lost link."""
         reply = self._query(keys.STEP, encode(message_class(m.STEP_REQUEST)(duration_s=duration_s), m.STEP_REQUEST),
                             m.STEP_REPLY, self.config.reply_timeout_s + duration_s * 10.0)
         if reply is None:
             self._lost("no reply to a lockstep step")
-            return None
+            return False
         clock = convert.seconds(reply.clock)
         if not self._wait(lambda: self._latest_stamp() >= clock - 1e-6, self.config.reply_timeout_s):
             self._lost("no joint_states after a lockstep step")
-            return None
+            return False
         with self._changed:
             self._time_s = max(self._time_s, clock)
-        return str(reply.collision)
+        self._hand_over_states()
+        return True
+
+    def add_state_listener(self, listener: Callable[[JointState], None]) -> None:
+        """Calls ``listener`` with every ``joint_states`` received (all joints), in the caller's thread.
+
+        The states are handed over at the end of each call that lets robot time pass (``advance``,
+        ``execute``), so a listener (a bag recorder, say) never runs concurrently with the caller.
+        """
+        self._state_listeners.append(listener)
+
+    def _hand_over_states(self) -> None:
+        if not self._state_listeners:
+            return
+        with self._changed:
+            received, self._received = self._received, []
+        for state in received:
+            for listener in self._state_listeners:
+                listener(state)
+
+    def last_detections(self) -> tuple[Detection, ...]:
+        """The latest detections received (empty before any), without waiting."""
+        with self._changed:
+            found: tuple[Detection, ...] = self._latest.get(keys.DETECTIONS, ())
+        return found
 
     def _latest_stamp(self) -> float:
         state = self._latest.get(keys.JOINT_STATES)
@@ -332,7 +381,7 @@ class ZenohDriver(DriverContextMixin):
         """
         self._require()
         if self._lockstep:
-            if self._step(duration_s) is None:
+            if not self._step(duration_s):
                 raise DriverDisconnected(f"lost the link to {self.endpoint} during advance")
             return
         until = self._time_s + duration_s
@@ -355,52 +404,62 @@ class ZenohDriver(DriverContextMixin):
         self._stop.clear()
         controllers = sorted({c for c in (keys.controller_of(n) for n in names) if c is not None})
         self._active = tuple(controllers)
-        stamp = start_time if self._lockstep else 0.0
         for controller in controllers:
             part = [n for n in keys.CONTROLLERS[controller] if n in names]
-            msg = convert.trajectory_msg(part, convert.split_trajectory(trajectory, part), stamp)
+            msg = convert.trajectory_msg(part, convert.split_trajectory(trajectory, part), start_time)
             self._publishers[controller].put(encode(msg, m.JOINT_TRAJECTORY))
+        self._feedback = (names, feedback) if feedback is not None else None
         try:
-            return self._follow(trajectory, names, start_time, feedback)
+            if self._lockstep:
+                return self._execute_lockstep(trajectory, names, start_time, allowed_contacts)
+            return self._follow(trajectory, names, start_time)
         finally:
             self._active = ()
+            self._feedback = None
+            self._hand_over_states()
 
-    def _follow(self, trajectory: JointTrajectory, names: tuple[str, ...], start_time: float,
-                feedback: FeedbackCallback | None) -> TrajectoryResult:
+    def _execute_lockstep(self, trajectory: JointTrajectory, names: tuple[str, ...], start_time: float,
+                          allowed_contacts: Sequence[str]) -> TrajectoryResult:
+        request = message_class(m.EXECUTE_REQUEST)(
+            stamp=convert.ros_time(start_time), joint_names=list(names),
+            goal_tolerance=np.asarray(trajectory.goal_tolerance, dtype=float),
+            goal_time_tolerance_s=trajectory.goal_time_tolerance_s, allowed_contacts=list(allowed_contacts))
+        budget = self.config.reply_timeout_s + 10.0 * (trajectory.duration_s + trajectory.goal_time_tolerance_s)
+        reply = self._query(keys.EXECUTE, encode(request, m.EXECUTE_REQUEST), m.EXECUTE_REPLY, budget)
+        if reply is None:
+            message = self._lost("no reply to a trajectory execution")
+            return self._result("disconnected", names, np.zeros(len(names)), message, start_time)
+        clock = convert.seconds(reply.clock)
+        if not self._wait(lambda: self._latest_stamp() >= clock - 1e-6, self.config.reply_timeout_s):
+            message = self._lost("no joint_states after a trajectory execution")
+            return self._result("disconnected", names, np.zeros(len(names)), message, start_time)
+        with self._changed:
+            self._time_s = max(self._time_s, clock)
+        status = cast(TrajectoryStatus, str(reply.status))
+        return TrajectoryResult(status, names, np.array(reply.final_error, dtype=np.float64), str(reply.message),
+                                float(reply.duration_s))
+
+    def _follow(self, trajectory: JointTrajectory, names: tuple[str, ...], start_time: float) -> TrajectoryResult:
+        """Realtime: watches ``joint_states`` until the goal is reached, time runs out or the link is lost."""
         end = start_time + trajectory.duration_s
         deadline = end + trajectory.goal_time_tolerance_s
         goal, tolerance = trajectory.goal, trajectory.goal_tolerance
         error = np.zeros(len(names))
         while True:
+            if not self._wait(self._news(self._state_wall_s), self.config.link_timeout_s):
+                message = self._lost(f"no joint_states for {self.config.link_timeout_s:g} s")
+                return self._result("disconnected", names, error, message, start_time)
             if self._stop.is_set():
                 self._halt(self._active)
-                return self._result("cancelled", names, error, "stopped", start_time)
-            now = self._time_s
-            if self._lockstep:
-                chunk = min(self.config.lockstep_chunk_s, end - now) if now < end - 1e-9 \
-                    else self.config.check_period_s
-                collision = self._step(max(chunk, 0.0))
-                if collision is None:
-                    return self._result("disconnected", names, error, f"lost the link to {self.endpoint}",
-                                        start_time)
-                if collision:
-                    return self._result("collision", names, error, collision, start_time)
-            else:
-                if not self._wait(self._news(self._state_wall_s), self.config.link_timeout_s):
-                    message = self._lost(f"no joint_states for {self.config.link_timeout_s:g} s")
-                    return self._result("disconnected", names, error, message, start_time)
-                if self._stop.is_set():
-                    continue
+                return self._result("cancelled", names, error, "stopped by stop()", start_time)
             state = self.joint_state(names)
             error = state.positions - goal
-            if feedback is not None:
-                feedback(state)
             if self._time_s >= end - 1e-9 and bool(np.all(np.abs(error) <= tolerance)):
                 return self._result("reached", names, error, "", start_time)
             if self._time_s >= deadline - 1e-9:
-                worst = int(np.argmax(np.abs(error) - tolerance))
-                return self._result("timed_out", names, error, f"{names[worst]} is {error[worst]:+.4g} off its "
-                                    f"goal {trajectory.goal_time_tolerance_s:g} s after the last point", start_time)
+                worst = int(np.argmax(np.abs(error) / tolerance))
+                return self._result("timed_out", names, error, f"{names[worst]} is {error[worst]:+.4f} off its "
+                                    f"goal {trajectory.goal_time_tolerance_s:.2f} s after the end", start_time)
 
     def _news(self, seen_wall_s: float) -> Callable[[], bool]:
         return lambda: self._state_wall_s > seen_wall_s or self._stop.is_set()
@@ -418,9 +477,12 @@ class ZenohDriver(DriverContextMixin):
                 publisher.put(encode(convert.trajectory_msg([], [], 0.0), m.JOINT_TRAJECTORY))
 
     def stop(self) -> None:
-        """Stops motion now (empty trajectories to the moving controllers); a running ``execute`` is cancelled."""
+        """Stops motion now (empty trajectories to the moving controllers); a running ``execute`` is cancelled.
+
+        Safe from any thread and from a feedback callback: it only publishes.
+        """
         self._stop.set()
-        if not self._lockstep and self._session is not None:
+        if self._session is not None:
             self._halt(self._active or MOTION_CONTROLLERS)
 
     def check_collision(self, names: Sequence[str], positions: np.ndarray, allowed: Sequence[str] = ()) -> str:
@@ -510,16 +572,14 @@ class ZenohDriver(DriverContextMixin):
             raise DriverDisconnected(self._lost("no reply to say"))
 
     # ------------------------------------------------------------------ the scene operator's service
-    def scene_request(self, op: str, names: Sequence[str] = (), values: Sequence[float] = (), shape: str = "",
-                      on: bool = False) -> str:
-        """Calls the server's ``emdb/scene`` service (twin only) and returns its text.
+    def scene_request(self, op: str, **args: Any) -> str:
+        """Calls the served twin's ``emdb/scene`` service with ``args`` (JSON) and returns its text.
 
         Raises:
             DriverDisconnected: no reply.
         """
         self._require()
-        request = message_class(m.SCENE_REQUEST)(op=op, names=list(names), values=np.asarray(values, dtype=float),
-                                                 shape=shape, on=on)
+        request = message_class(m.SCENE_REQUEST)(op=op, text=json.dumps(args))
         reply = self._query(keys.SCENE, encode(request, m.SCENE_REQUEST), m.SCENE_REPLY)
         if reply is None:
             raise DriverDisconnected(self._lost(f"no reply to scene {op}"))
@@ -547,12 +607,12 @@ class WireSceneOperator:
 
     def remove_objects(self, names: Sequence[str] | None = None) -> None:
         """Removes the named fruits (None: all)."""
-        self.driver.scene_request("remove_objects", names=() if names is None else tuple(names))
+        self.driver.scene_request("remove_objects", names=None if names is None else list(names))
 
     def place_fruit(self, fruit: FruitRequest, position_m: Sequence[float]) -> str:
         """Creates a fruit with its centre at ``position_m``; returns its name."""
-        return self.driver.scene_request("place_fruit", values=(fruit.size_m, fruit.mass_kg, *position_m),
-                                         shape=fruit.shape)
+        return self.driver.scene_request("place_fruit", shape=fruit.shape, size_m=fruit.size_m,
+                                         mass_kg=fruit.mass_kg, position_m=[float(v) for v in position_m])
 
     def set_button_light(self, on: bool) -> None:
         """Switches the fake light."""

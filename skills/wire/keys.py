@@ -36,6 +36,7 @@ GRASP: Final[str] = "emdb/grasp"
 COLLISION_CHECK: Final[str] = "emdb/check_collision"
 SCENE: Final[str] = "emdb/scene"
 STEP: Final[str] = "emdb/lockstep/step"
+EXECUTE: Final[str] = "emdb/lockstep/execute"
 
 
 def trajectory_key(controller: str) -> str:

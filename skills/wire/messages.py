@@ -28,6 +28,8 @@ CUSTOM_MESSAGES: Final[tuple[tuple[str, str], ...]] = (
     ("ScaleReading", "emdb_msgs"),
     ("StepRequest", "emdb_msgs"),
     ("StepReply", "emdb_msgs"),
+    ("ExecuteRequest", "emdb_msgs"),
+    ("ExecuteReply", "emdb_msgs"),
     ("GraspRequest", "emdb_msgs"),
     ("GraspReply", "emdb_msgs"),
     ("CollisionQuery", "emdb_msgs"),
@@ -46,6 +48,8 @@ DETECTIONS: Final[str] = "vision_msgs/msg/Detection3DArray"
 SCALE_READING: Final[str] = "emdb_msgs/msg/ScaleReading"
 STEP_REQUEST: Final[str] = "emdb_msgs/msg/StepRequest"
 STEP_REPLY: Final[str] = "emdb_msgs/msg/StepReply"
+EXECUTE_REQUEST: Final[str] = "emdb_msgs/msg/ExecuteRequest"
+EXECUTE_REPLY: Final[str] = "emdb_msgs/msg/ExecuteReply"
 GRASP_REQUEST: Final[str] = "emdb_msgs/msg/GraspRequest"
 GRASP_REPLY: Final[str] = "emdb_msgs/msg/GraspReply"
 COLLISION_QUERY: Final[str] = "emdb_msgs/msg/CollisionQuery"

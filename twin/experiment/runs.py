@@ -11,6 +11,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from architecture.config import CONDITION_NAMES, ConditionConfig, builtin_condition
 from architecture.config import load_condition as load_condition_file
 from architecture.events import RunObserver
@@ -23,6 +25,8 @@ from twin.world.config import WorldConfig
 
 #: Makes a run's observers once its world exists (the world is handed in so a recorder can attach to it).
 ObserverFactory = Callable[[World], Sequence[RunObserver]]
+#: Builds a run's world from its name, config and generator (default :func:`twin.env.factory.make_world`).
+WorldMaker = Callable[[str, WorldConfig, np.random.Generator], World]
 
 
 @dataclass(frozen=True)
@@ -80,8 +84,10 @@ def can_resume(run_dir: Path) -> bool:
 
 
 def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
-                progress: ProgressCallback | None = None) -> RunResult:
+                progress: ProgressCallback | None = None, world_maker: WorldMaker = make_world) -> RunResult:
     """Runs (or resumes) one run as ``spec`` says and returns how it ended; the world is closed afterwards.
+
+    ``world_maker`` builds the world (``emdb run --robot`` passes one whose body is served by another process).
 
     Raises:
         RunFolderMissingError: ``spec.resume`` names no run folder with a checkpoint.
@@ -90,8 +96,8 @@ def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
     if spec.resume:
         saved = read_run_config(spec.resume)
         rng = run_rng(int(saved["seed"]))
-        world = make_world(str(saved.get("world", spec.world)),
-                           WorldConfig.from_dict(saved.get("world_config") or {}), rng)
+        world = world_maker(str(saved.get("world", spec.world)),
+                            WorldConfig.from_dict(saved.get("world_config") or {}), rng)
         try:
             observers = observers_for(world) if observers_for else ()
             return resume(spec.resume, world, observers, rng=rng, progress=progress,
@@ -102,7 +108,7 @@ def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
                            max_iterations=spec.max_iterations, out_dir=spec.out, world=spec.world,
                            world_config=world_config.to_dict(), memory_from=spec.memory)
     rng = run_rng(spec.seed)
-    world = make_world(spec.world, world_config, rng)
+    world = world_maker(spec.world, world_config, rng)
     try:
         observers = observers_for(world) if observers_for else ()
         return run(run_config, world, observers, rng=rng, progress=progress)

@@ -1,6 +1,4 @@
-# Scene operator service (emdb_msgs): op is home, remove_objects, place_fruit, set_button_light or state.
+# Scene operator service (emdb_msgs, the twin only): op (home, remove_objects, place_fruit, set_button_light,
+# arrange, add, reset_joints, set_state, describe) with its arguments as a JSON object in text.
 string op
-string[] names
-float64[] values
-string shape
-bool on
+string text

@@ -1,3 +1,2 @@
-# Lockstep clock (emdb_msgs): the simulated time after the step; collision names what the robot touched ("" none).
+# Lockstep clock (emdb_msgs): the simulated time after the step.
 builtin_interfaces/Time clock
-string collision
