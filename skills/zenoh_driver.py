@@ -120,6 +120,7 @@ class ZenohDriver(DriverContextMixin):
         self._stop = threading.Event()
         self._active: tuple[str, ...] = ()
         self._feedback: tuple[tuple[str, ...], FeedbackCallback] | None = None
+        self._lost_reason = ""
         self._state_listeners: list[Callable[[JointState], None]] = []
         self._received: list[JointState] = []
 
@@ -156,6 +157,7 @@ class ZenohDriver(DriverContextMixin):
         except zenoh.ZError as error:
             raise DriverTimeout(f"no robot answered at {self.endpoint} within {timeout_s:g} s") from error
         self._session = session
+        self._lost_reason = ""
         try:
             self._declare(session)
             self._lockstep = self._probe_lockstep(deadline)
@@ -243,6 +245,7 @@ class ZenohDriver(DriverContextMixin):
 
     def close(self) -> None:
         """Stops any motion and closes the session; idempotent. Holding hands keep holding."""
+        self._lost_reason = ""
         if self._session is None:
             return
         self._halt(tuple(MOTION_CONTROLLERS))
@@ -270,11 +273,12 @@ class ZenohDriver(DriverContextMixin):
         message = f"lost the link to {self.endpoint}: {what}"
         LOG.warning(message)
         self._drop_session()
+        self._lost_reason = message
         return message
 
     def _require(self) -> Any:
         if self._session is None:
-            raise DriverDisconnected(f"not connected to {self.endpoint} (call connect)")
+            raise DriverDisconnected(self._lost_reason or f"not connected to {self.endpoint} (call connect)")
         return self._session
 
     # ------------------------------------------------------------------ wire helpers
