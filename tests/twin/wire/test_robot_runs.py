@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from tests.twin.wire.served import REPO, free_port, start_server, serving
+from tests.twin.wire.served import REPO, free_port, serving, start_server
 from twin.cli.main import main
 
 pytest.importorskip("zenoh")
