@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from logs.reader import open_bag
 from tests.twin.wire.served import REPO, free_port, serving, start_server
 from twin.cli.main import main
 
@@ -23,12 +24,15 @@ def test_a_served_run_gives_the_in_process_trials(tmp_path: Path) -> None:
     local, remote = tmp_path / "local", tmp_path / "remote"
     common = ["run", "--condition", "baseline", "--seed", "0", "--trials", str(TRIALS), "--no-progress"]
     assert main([*common, "--world", "twin", "--out", str(local)]) == 0
+    bag = tmp_path / "bag"
     with serving(tmp_path / "serve.log") as served:
-        assert main([*common, "--out", str(remote), "--robot", f"zenoh:{served.endpoint}"]) == 0
+        assert main([*common, "--out", str(remote), "--robot", f"zenoh:{served.endpoint}", "--bag", str(bag)]) == 0
     in_process = (local / "trials.csv").read_text()
     assert len(in_process.splitlines()) == TRIALS + 1
     assert (remote / "trials.csv").read_text() == in_process
     assert (remote / "iterations.csv").read_text() == (local / "iterations.csv").read_text()
+    topics = open_bag(bag).topics  # the client-side bag: what the driver received
+    assert topics["/joint_states"].count > 100 and topics["/executed_policy"].count > 0
 
 
 def test_a_killed_server_stops_the_run_and_resume_continues(tmp_path: Path) -> None:
