@@ -60,6 +60,8 @@ MOTION_CONTROLLERS: Final[tuple[str, ...]] = ("torso_controller", "head_controll
 #: Environment variables read by :func:`factory` (the conformance suite's zero-argument factory).
 ENDPOINT_ENV: Final[str] = "EMDB_ZENOH_ENDPOINT"
 CREDENTIALS_ENV: Final[str] = "EMDB_ZENOH_CREDENTIALS"
+#: ``person``: the scene operator is a person at the console (a real robot); else the served twin's service.
+OPERATOR_ENV: Final[str] = "EMDB_OPERATOR"
 
 
 @dataclass(frozen=True)
@@ -632,6 +634,14 @@ def config_from_env() -> ZenohDriverConfig:
 
 
 def factory() -> DriverUnderTest:
-    """The conformance suite's factory: a driver for :data:`ENDPOINT_ENV` and the served twin's operator."""
+    """The conformance suite's factory: a driver for :data:`ENDPOINT_ENV` and its scene operator.
+
+    The operator is the served twin's scene service, or with ``EMDB_OPERATOR=person`` a person answering
+    console prompts (a real TIAGo++).
+    """
     driver = ZenohDriver(config_from_env())
+    if os.environ.get(OPERATOR_ENV, "") == "person":
+        from skills.wire.person_operator import PersonOperator
+
+        return DriverUnderTest(driver, PersonOperator(driver, input), driver.close)
     return DriverUnderTest(driver, WireSceneOperator(driver), driver.close)
