@@ -36,12 +36,13 @@ def urdf_joint_limits(urdf_text: str, names: Sequence[str],
         if joint is None or limit is None or kind not in ("revolute", "prismatic"):
             raise UrdfError(f"robot_description: joint {name!r} is missing or has no revolute/prismatic <limit>")
         try:
-            values = tuple(float(limit.get(key, "nan")) for key in ("lower", "upper", "velocity", "effort"))
+            lower, upper, velocity, effort = (float(limit.get(key, "nan"))
+                                              for key in ("lower", "upper", "velocity", "effort"))
         except ValueError as error:
             raise UrdfError(f"robot_description: joint {name!r} has a non-numeric limit: {error}") from error
-        if not np.all(np.isfinite(values)):
+        if not np.all(np.isfinite((lower, upper, velocity, effort))):
             raise UrdfError(f"robot_description: joint {name!r} lacks lower, upper, velocity or effort")
         accel = defaults.prismatic_m_s2 if kind == "prismatic" else defaults.revolute_rad_s2
-        rows.append((*values, accel))
+        rows.append((lower, upper, velocity, effort, accel))
     table = np.array(rows, dtype=np.float64).reshape(len(rows), 5)
     return JointLimits(tuple(names), table[:, 0], table[:, 1], table[:, 2], table[:, 3], table[:, 4])

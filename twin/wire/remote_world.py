@@ -84,7 +84,7 @@ class RemoteExperimenter:
         self.world = world
 
     def _call(self, op: str, **args: Any) -> str:
-        text = self.world.driver.scene_request(op, **args)
+        text = self.world.body.scene_request(op, **args)
         self.world.refresh()
         return text
 
@@ -126,8 +126,9 @@ class WireWorld(EmbodiedWorld):
         self.rng = rng if rng is not None else np.random.default_rng(0)
         self.twin_config = twin_config or TwinConfig()
         self.task = FruitShopTask(self.config)
-        self.driver = WireBody(driver_config)
-        self.driver.connect(connect_timeout_s)
+        self.body = WireBody(driver_config)
+        self.body.connect(connect_timeout_s)
+        self.driver = self.body  # type: ignore[assignment]  # the parent's methods use only the contract
         self.scene = SceneMirror()  # type: ignore[assignment]
         kinematics = RobotKinematics.from_urdf(prepared_robot_urdf(self.twin_config.cache_dir))
         layout = self.twin_config.layout
@@ -149,11 +150,11 @@ class WireWorld(EmbodiedWorld):
     def refresh(self) -> None:
         """Reads the served scene's fruits and fixtures into :attr:`scene`."""
         mirror: SceneMirror = self.scene  # type: ignore[assignment]
-        mirror.update(json.loads(self.driver.scene_request("describe")))
+        mirror.update(json.loads(self.body.scene_request("describe")))
 
     def close(self) -> None:
         """Closes the link (the server keeps running)."""
-        self.driver.close()
+        self.body.close()
 
     def add_frame_listener(self, listener: Callable[[SceneFrame], None], rate_hz: float) -> None:
         """Calls ``listener`` with frames built from what the driver received (joints and detected poses).
@@ -168,13 +169,13 @@ class WireWorld(EmbodiedWorld):
             if state.stamp_s + 1e-9 < due[0]:
                 return
             due[0] = state.stamp_s + period
-            poses = {d.name: (d.position_m, d.orientation_xyzw) for d in self.driver.last_detections()}
+            poses = {d.name: (d.position_m, d.orientation_xyzw) for d in self.body.last_detections()}
             listener(SceneFrame(state.stamp_s, state.names, state.positions, poses))
 
-        self.driver.add_state_listener(on_state)
+        self.body.add_state_listener(on_state)
 
     def set_state(self, state: dict[str, Any]) -> None:
         """Restores a checkpointed state on the server, then the task's bookkeeping here."""
-        self.driver.scene_request("set_state", **state)
+        self.body.scene_request("set_state", **state)
         self.refresh()
         self.task.set_state(state["task"])
