@@ -136,8 +136,9 @@ class RobotServer:
         for controller in keys.CONTROLLERS:
             self._handles.append(session.declare_subscriber(
                 keys.trajectory_key(controller), self._trajectory_handler(controller)))
-        for key in (keys.STEP, keys.EXECUTE, keys.GRASP, keys.COLLISION_CHECK, keys.SAY, keys.SCENE,
-                    keys.ROBOT_DESCRIPTION, keys.TF_STATIC):
+        lockstep = (keys.STEP, keys.EXECUTE) if self.config.clock == "lockstep" else ()
+        for key in (*lockstep, keys.GRASP, keys.COLLISION_CHECK, keys.SAY, keys.SCENE, keys.ROBOT_DESCRIPTION,
+                    keys.TF_STATIC):
             self._handles.append(session.declare_queryable(key, self._query_handler(key)))
         self._publish_all()
         LOG.info("serving the twin on %s (%s clock)", self.config.listen, self.config.clock)

@@ -155,3 +155,22 @@ def test_a_killed_server_gives_disconnected_within_the_timeout(tmp_path: Path) -
     finally:
         server.kill()
         driver.close()
+
+
+def test_realtime_server_paces_the_physics_and_the_driver_follows_joint_states(tmp_path: Path) -> None:
+    server = start_server(tmp_path / "serve.log", None, "--clock", "realtime")
+    driver = ZenohDriver(ZenohDriverConfig(endpoint=server.endpoint))
+    try:
+        driver.connect(timeout_s=20.0)
+        assert not driver.lockstep
+        trajectory = _move(driver, -0.1, duration_s=1.0)
+        wall = time.monotonic()
+        result = driver.execute(trajectory)
+        wall = time.monotonic() - wall
+        assert result.status == "reached", result.message
+        assert 0.9 <= wall <= 3.0  # real time: about the trajectory's duration
+        threading.Timer(0.4, driver.stop).start()
+        assert driver.execute(_move(driver, 0.1, duration_s=3.0)).status == "cancelled"
+    finally:
+        driver.close()
+        server.stop()
