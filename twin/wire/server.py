@@ -132,7 +132,9 @@ class RobotServer:
         session = self._session
         for key in (keys.JOINT_STATES, keys.CLOCK, keys.TF, keys.DETECTIONS, keys.SCALE, keys.BUTTON_LIGHT,
                     *(keys.controller_state_key(c) for c in keys.CONTROLLERS)):
-            self._publishers[key] = session.declare_publisher(key)
+            # Block rather than drop when the link is busy: a lockstep client reads the state right after a reply.
+            self._publishers[key] = session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK,
+                                                              reliability=zenoh.Reliability.RELIABLE)
         for controller in keys.CONTROLLERS:
             self._handles.append(session.declare_subscriber(
                 keys.trajectory_key(controller), self._trajectory_handler(controller)))

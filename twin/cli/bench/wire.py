@@ -3,11 +3,13 @@
 Measures (loopback, lockstep): the round trip of a service call (``held_object``) and of a state refresh
 (``advance(0)``: the server publishes every state topic), the wall time of one short trajectory served and in
 process (the per-command overhead), the real-time factor of a long trajectory both ways, and the wall time per
-iteration of a short baseline run both ways (the per-iteration overhead).
+iteration of a short baseline run both ways (the per-iteration overhead). On a shared machine wall times mostly
+measure the load (two processes get more of the CPU than one); CPU seconds (client plus server) measure the cost.
 """
 
 from __future__ import annotations
 
+import os
 import signal
 import socket
 import subprocess
@@ -76,14 +78,23 @@ def _trajectory_costs(driver: RobotDriver, repeats: int) -> dict[str, Any]:
     return {"short_trajectory_ms": _stats_ms(short), "real_time_factor_2s_move": float(np.median(rtf))}
 
 
-def _run_wall_per_iteration(args: list[str], out: Path) -> float:
+def _cpu_s(pid: int) -> float:
+    """User + system CPU seconds of process ``pid`` so far (Linux ``/proc``)."""
+    fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / float(os.sysconf("SC_CLK_TCK"))
+
+
+def _run_per_iteration(args: list[str], out: Path, server_pid: int | None) -> dict[str, float]:
+    """Wall and CPU seconds (this process plus the server's) per iteration of a run."""
     from twin.cli.main import main
 
-    start = time.perf_counter()
+    server_before = _cpu_s(server_pid) if server_pid is not None else 0.0
+    cpu, start = time.process_time(), time.perf_counter()
     main([*args, "--out", str(out), "--no-progress"])
-    wall = time.perf_counter() - start
-    rows = (out / "iterations.csv").read_text().splitlines()
-    return wall / max(1, len(rows) - 1)
+    wall, cpu = time.perf_counter() - start, time.process_time() - cpu
+    server = _cpu_s(server_pid) - server_before if server_pid is not None else 0.0
+    iterations = max(1, len((out / "iterations.csv").read_text().splitlines()) - 1)
+    return {"wall_s": wall / iterations, "cpu_s": (cpu + server) / iterations, "iterations": float(iterations)}
 
 
 def bench_wire(repeats: int = 200, run_trials: int = 2) -> dict[str, Any]:
@@ -108,9 +119,10 @@ def bench_wire(repeats: int = 200, run_trials: int = 2) -> dict[str, Any]:
             finally:
                 world.close()
             common = ["run", "--condition", "baseline", "--seed", "0", "--trials", str(run_trials)]
-            results["iteration_wall_s"] = {
-                "in_process": _run_wall_per_iteration([*common, "--world", "twin"], Path(folder) / "local"),
-                "served": _run_wall_per_iteration([*common, "--robot", f"zenoh:{endpoint}"], Path(folder) / "wire"),
+            results["per_iteration"] = {
+                "in_process": _run_per_iteration([*common, "--world", "twin"], Path(folder) / "local", None),
+                "served": _run_per_iteration([*common, "--robot", f"zenoh:{endpoint}"], Path(folder) / "wire",
+                                             process.pid),
             }
         finally:
             process.send_signal(signal.SIGTERM)
@@ -120,7 +132,8 @@ def bench_wire(repeats: int = 200, run_trials: int = 2) -> dict[str, Any]:
 
 def wire_summary_lines(results: dict[str, Any]) -> list[str]:
     """Human-readable lines of :func:`bench_wire` results."""
-    served, local, per = results["served"], results["in_process"], results["iteration_wall_s"]
+    served, local, per = results["served"], results["in_process"], results["per_iteration"]
+    extra = 100 * (per["served"]["cpu_s"] / per["in_process"]["cpu_s"] - 1)
     return [
         f"wire: connect {results['connect_ms']:.0f} ms; service round trip median "
         f"{results['service_round_trip_ms']['median']:.2f} ms (p95 {results['service_round_trip_ms']['p95']:.2f}); "
@@ -129,6 +142,7 @@ def wire_summary_lines(results: dict[str, Any]) -> list[str]:
         f"{local['short_trajectory_ms']['median']:.2f} ms in process",
         f"wire: real-time factor of a 2 s move {served['real_time_factor_2s_move']:.1f} served vs "
         f"{local['real_time_factor_2s_move']:.1f} in process",
-        f"wire: wall per iteration {per['served']:.3f} s served vs {per['in_process']:.3f} s in process "
-        f"(+{100 * (per['served'] / per['in_process'] - 1):.0f} %)",
+        f"wire: per iteration CPU (client + server) {per['served']['cpu_s']:.3f} s served vs "
+        f"{per['in_process']['cpu_s']:.3f} s in process ({extra:+.0f} %); "
+        f"wall {per['served']['wall_s']:.3f} s vs {per['in_process']['wall_s']:.3f} s",
     ]
