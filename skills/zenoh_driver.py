@@ -123,6 +123,7 @@ class ZenohDriver(DriverContextMixin):
         self._active: tuple[str, ...] = ()
         self._feedback: tuple[tuple[str, ...], FeedbackCallback] | None = None
         self._lost_reason = ""
+        self._held: dict[str, str] | None = None  # the hands' objects as of the last grasp reply (None: ask)
         self._state_listeners: list[Callable[[JointState], None]] = []
         self._received: list[JointState] = []
 
@@ -254,6 +255,7 @@ class ZenohDriver(DriverContextMixin):
         self._drop_session()
 
     def _drop_session(self) -> None:
+        self._held = None
         session, self._session = self._session, None
         if session is None:
             return
@@ -345,6 +347,17 @@ class ZenohDriver(DriverContextMixin):
     def _latest_stamp(self) -> float:
         state = self._latest.get(keys.JOINT_STATES)
         return -1.0 if state is None else float(state.stamp_s)
+
+    def ping(self) -> float:
+        """Wall seconds of one minimal query round trip (``tf_static``, answered by robot and server alike).
+
+        Raises:
+            DriverDisconnected: no reply.
+        """
+        start = time.perf_counter()
+        if self._query(keys.TF_STATIC, b"", m.TF_MESSAGE) is None:
+            raise DriverDisconnected(self._lost("no reply to a ping (tf_static)"))
+        return time.perf_counter() - start
 
     # ------------------------------------------------------------------ joints and time
     @property
@@ -512,7 +525,9 @@ class ZenohDriver(DriverContextMixin):
             raise UnknownName(f"hand {side!r}: expected one of {SIDES}")
         self._require()
         request = message_class(m.GRASP_REQUEST)(side=side, object_name=object_name, action=action)
-        return self._query(keys.GRASP, encode(request, m.GRASP_REQUEST), m.GRASP_REPLY)
+        reply = self._query(keys.GRASP, encode(request, m.GRASP_REQUEST), m.GRASP_REPLY)
+        self._held = None if reply is None else {"left": str(reply.left_held), "right": str(reply.right_held)}
+        return reply
 
     def attach(self, side: Side, object_name: str) -> GraspResult:
         """Asks ``side``'s hand to close on ``object_name`` (``emdb/grasp``); a lost link is ``disconnected``."""
@@ -533,15 +548,21 @@ class ZenohDriver(DriverContextMixin):
         return str(reply.object_name) or None
 
     def held_object(self, side: Side) -> str | None:
-        """What ``side``'s hand holds.
+        """What ``side``'s hand holds: the driver's record of the last grasp reply, else asked (``held``).
+
+        Only this driver's ``attach``/``release`` and the scene service change what a hand holds; after a scene
+        request the record is dropped and the robot asked again.
 
         Raises:
             DriverDisconnected: no reply.
         """
-        reply = self._grasp(side, "", "held")
-        if reply is None:
+        if side not in SIDES:
+            raise UnknownName(f"hand {side!r}: expected one of {SIDES}")
+        self._require()
+        if self._held is None and self._grasp(side, "", "held") is None:
             raise DriverDisconnected(self._lost("no reply to held_object"))
-        return str(reply.left_held if side == "left" else reply.right_held) or None
+        assert self._held is not None
+        return self._held[side] or None
 
     # ------------------------------------------------------------------ perception, sensors, speech
     def _latest_value(self, key: str) -> Any:
@@ -585,6 +606,7 @@ class ZenohDriver(DriverContextMixin):
             DriverDisconnected: no reply.
         """
         self._require()
+        self._held = None
         request = message_class(m.SCENE_REQUEST)(op=op, text=json.dumps(args))
         reply = self._query(keys.SCENE, encode(request, m.SCENE_REQUEST), m.SCENE_REPLY)
         if reply is None:

@@ -61,8 +61,9 @@ class ServeConfig:
     Attributes:
         listen: the endpoint to listen on (loopback by default; others need ``credentials.dictionary_file``).
         clock: ``lockstep`` (time advances with the clients' step calls) or ``realtime``.
-        perception_rate_hz: rate of ``tf`` and detections while the robot moves (simulated time); every state
-            topic is also published after each service call and at the driver's monitor rate during motion.
+        perception_rate_hz: rate of ``tf``, detections, the setup's sensors and the controller states while the
+            robot moves (simulated time); ``joint_states`` and ``clock`` go out at the driver's monitor rate
+            during motion, and every state topic after each service call.
         credentials: authentication of connecting peers.
     """
 
@@ -292,7 +293,6 @@ class RobotServer:
         state = self.driver.joint_state()
         self._put(keys.JOINT_STATES, convert.joint_state_msg(state), m.JOINT_STATE)
         self._put(keys.CLOCK, message_class(m.CLOCK)(clock=convert.ros_time(state.stamp_s)), m.CLOCK)
-        self._publish_controllers(state)
 
     def _publish_controllers(self, state: JointState) -> None:
         measured = dict(zip(state.names, state.positions, strict=True))
@@ -311,6 +311,7 @@ class RobotServer:
 
     def _publish_perception(self) -> None:
         now = self.driver.time_s()
+        self._publish_controllers(self.driver.joint_state())
         self._put(keys.DETECTIONS, convert.detections_msg(self.driver.detect(), now), m.DETECTIONS)
         reading = self.driver.scale_reading()
         self._put(keys.SCALE, message_class(m.SCALE_READING)(header=convert.header(reading.stamp_s),

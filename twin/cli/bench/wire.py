@@ -1,6 +1,6 @@
 """``emdb bench --wire``: the Zenoh link's costs against the in-process twin, with ``emdb serve`` in another process.
 
-Measures (loopback, lockstep): the round trip of a service call (``held_object``) and of a state refresh
+Measures (loopback, lockstep): the round trip of a minimal query (``ZenohDriver.ping``: ``tf_static``) and of a state refresh
 (``advance(0)``: the server publishes every state topic), the wall time of one short trajectory served and in
 process (the per-command overhead), the real-time factor of a long trajectory both ways, and the wall time per
 iteration of a short baseline run both ways (the per-iteration overhead). On a shared machine wall times mostly
@@ -109,7 +109,7 @@ def bench_wire(repeats: int = 200, run_trials: int = 2) -> dict[str, Any]:
             start = time.perf_counter()
             driver.connect(timeout_s=30.0)
             results["connect_ms"] = (time.perf_counter() - start) * 1000.0
-            results["service_round_trip_ms"] = _stats_ms(_timed(lambda: driver.held_object("left"), repeats))
+            results["service_round_trip_ms"] = _stats_ms([driver.ping() for _ in range(repeats)])
             results["state_refresh_round_trip_ms"] = _stats_ms(_timed(lambda: driver.advance(0.0), repeats))
             results["served"] = _trajectory_costs(driver, repeats // 4)
             driver.close()
