@@ -123,6 +123,8 @@ class ZenohDriver(DriverContextMixin):
         self._active: tuple[str, ...] = ()
         self._feedback: tuple[tuple[str, ...], FeedbackCallback] | None = None
         self._lost_reason = ""
+        self._revisions: dict[str, int] = {}
+        self._min_revision = 0  # the state revision of the last reply: what the latest samples must have reached
         self._held: dict[str, str] | None = None  # the hands' objects as of the last grasp reply (None: ask)
         self._state_listeners: list[Callable[[JointState], None]] = []
         self._received: list[JointState] = []
@@ -221,6 +223,7 @@ class ZenohDriver(DriverContextMixin):
                 return
             with self._changed:
                 self._latest[key] = value
+                self._revisions[key] = _revision(sample.attachment)
                 if key == keys.JOINT_STATES:
                     self._time_s = max(self._time_s, value.stamp_s)
                     self._state_wall_s = time.monotonic()
@@ -272,6 +275,8 @@ class ZenohDriver(DriverContextMixin):
             LOG.debug("session close failed", exc_info=True)
         with self._changed:
             self._latest.clear()
+            self._revisions.clear()
+            self._min_revision = 0
 
     def _lost(self, what: str) -> str:
         message = f"lost the link to {self.endpoint}: {what}"
@@ -296,6 +301,8 @@ class ZenohDriver(DriverContextMixin):
         wait = self.config.reply_timeout_s if timeout_s is None else timeout_s
         for reply in session.get(key, payload=payload, timeout=wait):
             if reply.ok is not None:
+                with self._changed:
+                    self._min_revision = max(self._min_revision, _revision(reply.ok.attachment))
                 try:
                     return decode(reply.ok.payload.to_bytes(), reply_type)
                 except MalformedMessage as error:
@@ -376,8 +383,7 @@ class ZenohDriver(DriverContextMixin):
         """The latest ``joint_states`` restricted to ``names`` (None: :attr:`joint_names`)."""
         self._require()
         wanted = self._known(names)
-        with self._changed:
-            state: JointState = self._latest[keys.JOINT_STATES]
+        state: JointState = self._latest_value(keys.JOINT_STATES)
         index = [state.names.index(n) for n in wanted]
         return JointState(state.stamp_s, state.frame_id, wanted, state.positions[index], state.velocities[index],
                           state.efforts[index])
@@ -566,13 +572,13 @@ class ZenohDriver(DriverContextMixin):
 
     # ------------------------------------------------------------------ perception, sensors, speech
     def _latest_value(self, key: str) -> Any:
+        """The latest sample on ``key``, once it is at least as new as the last reply (a lockstep server)."""
         self._require()
+        if not self._wait(lambda: key in self._latest and self._revisions.get(key, 0) >= self._min_revision,
+                          self.config.link_timeout_s):
+            raise DriverDisconnected(self._lost(f"nothing up to date received on {key}"))
         with self._changed:
-            if key in self._latest:
-                return self._latest[key]
-        if not self._wait(lambda: key in self._latest, self.config.link_timeout_s):
-            raise DriverDisconnected(self._lost(f"nothing received on {key}"))
-        return self._latest[key]
+            return self._latest[key]
 
     def detect(self) -> tuple[Detection, ...]:
         """The latest ``perception/detections``."""
@@ -612,6 +618,14 @@ class ZenohDriver(DriverContextMixin):
         if reply is None:
             raise DriverDisconnected(self._lost(f"no reply to scene {op}"))
         return str(reply.text)
+
+
+def _revision(attachment: Any) -> int:
+    """The server's state revision in a sample's or reply's attachment (0 without one: a real robot's bridge)."""
+    if attachment is None:
+        return 0
+    data = attachment.to_bytes()
+    return int.from_bytes(data, "little") if len(data) == 8 else 0
 
 
 class WireSceneOperator:

@@ -4,7 +4,9 @@ The server subscribes each controller's ``<controller>/joint_trajectory`` and pu
 ``clock``, each controller's ``controller_state``, ``tf`` (every link in ``base_footprint``), the objects'
 ``perception/detections`` (``vision_msgs/Detection3DArray``), ``scale/reading`` and ``button/light``; it answers
 ``tf_static`` and ``robot_description`` queries (what the bridge's cache of a transient-local topic answers) and
-the services of :mod:`skills.wire.keys` (``emdb/...``).
+the services of :mod:`skills.wire.keys` (``emdb/...``). Every sample and reply carries the state revision as its
+Zenoh attachment, so a client can wait for the state published before a reply (Zenoh does not order a reply
+after samples of other keys).
 
 All physics runs in the thread that calls :meth:`RobotServer.serve`; Zenoh callbacks only queue work, except an
 empty trajectory (ros2_control's "stop"), which calls the driver's thread-safe ``stop`` at once. Trajectory parts
@@ -115,6 +117,7 @@ class RobotServer:
         self._moving: tuple[JointTrajectory, np.ndarray, float] | None = None
         self._next_perception_s = 0.0
         self._wall_origin: tuple[float, float] | None = None
+        self._revision = 0  # counts the full state publications; replies carry the revision they follow
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
@@ -287,7 +290,11 @@ class RobotServer:
 
     # ------------------------------------------------------------------ publishing
     def _put(self, key: str, message: object, type_name: str) -> None:
-        self._publishers[key].put(encode(message, type_name))
+        self._publishers[key].put(encode(message, type_name), attachment=self._stamp())
+
+    def _stamp(self) -> bytes:
+        """The Zenoh attachment of every sample and reply: the state revision (8 bytes, little-endian)."""
+        return self._revision.to_bytes(8, "little")
 
     def _publish_state(self) -> None:
         state = self.driver.joint_state()
@@ -324,6 +331,7 @@ class RobotServer:
         self._next_perception_s = now + 1.0 / self.config.perception_rate_hz
 
     def _publish_all(self) -> None:
+        self._revision += 1
         self._publish_state()
         self._publish_perception()
 
@@ -345,7 +353,7 @@ class RobotServer:
             self._count("malformed" if isinstance(error, MalformedMessage) else "refused", f"{key}: {error}")
             query.reply_err(str(error).encode())
         else:
-            query.reply(key, reply)
+            query.reply(key, reply, attachment=self._stamp())
         finally:
             query.drop()
 
