@@ -32,11 +32,11 @@ from dataclasses import dataclass, field
 from typing import Any, Final, Literal
 
 import numpy as np
-from skills.trajectory import interpolate
 
 from skills.driver import BASE_FRAME, JointState, JointTrajectory, TrajectoryPoint, TrajectoryResult
 from skills.errors import DriverError, SkillsConfigError
 from skills.kinematics import SIDES
+from skills.trajectory import interpolate
 from skills.wire import convert, keys
 from skills.wire import messages as m
 from skills.wire.messages import MalformedMessage, decode, encode, message_class
