@@ -448,7 +448,8 @@ class ZenohDriver(DriverContextMixin):
         request = message_class(m.EXECUTE_REQUEST)(
             stamp=convert.ros_time(start_time), joint_names=list(names),
             goal_tolerance=np.asarray(trajectory.goal_tolerance, dtype=float),
-            goal_time_tolerance_s=trajectory.goal_time_tolerance_s, allowed_contacts=list(allowed_contacts))
+            goal_time_tolerance_s=trajectory.goal_time_tolerance_s, allowed_contacts=list(allowed_contacts),
+            time_from_start_s=np.array([p.time_from_start_s for p in trajectory.points], dtype=np.float64))
         budget = self.config.reply_timeout_s + 10.0 * (trajectory.duration_s + trajectory.goal_time_tolerance_s)
         reply = self._query(keys.EXECUTE, encode(request, m.EXECUTE_REQUEST), m.EXECUTE_REPLY, budget)
         if reply is None:

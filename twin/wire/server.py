@@ -237,8 +237,8 @@ class RobotServer:
             names = tuple(n for p in self._parts.values() if p.stamp_s == part.stamp_s for n in p.names)
             self._run(part.stamp_s, names, np.full(len(names), OPEN_TOLERANCE), 0.0, ())
 
-    def _merged(self, stamp_s: float, names: tuple[str, ...], tolerance: np.ndarray,
-                time_tolerance_s: float) -> JointTrajectory:
+    def _merged(self, stamp_s: float, names: tuple[str, ...], tolerance: np.ndarray, time_tolerance_s: float,
+                exact_times_s: tuple[float, ...] = ()) -> JointTrajectory:
         def parts() -> list[_Part]:
             return [p for p in self._parts.values() if abs(p.stamp_s - stamp_s) < 1e-6]
 
@@ -255,6 +255,11 @@ class RobotServer:
         times = [[pt.time_from_start_s for pt in p.points] for p in found]
         if any(t != times[0] for t in times):
             raise ValueError("execute: the controllers' parts have different point times")
+        if exact_times_s:  # the same times unrounded (a Duration carries nanoseconds)
+            if len(exact_times_s) != len(times[0]) or any(abs(a - b) > 1e-9 for a, b in zip(
+                    exact_times_s, times[0], strict=True)):
+                raise ValueError("execute: time_from_start_s does not match the published points' times")
+            times = [list(exact_times_s)]
         index = {n: (p, p.names.index(n)) for p in found for n in p.names}
 
         def column(values: list[np.ndarray | None]) -> np.ndarray | None:
@@ -272,8 +277,8 @@ class RobotServer:
         return JointTrajectory(names, tuple(points), tolerance, time_tolerance_s)
 
     def _run(self, stamp_s: float, names: tuple[str, ...], tolerance: np.ndarray, time_tolerance_s: float,
-             allowed: tuple[str, ...]) -> TrajectoryResult:
-        trajectory = self._merged(stamp_s, names, tolerance, time_tolerance_s)
+             allowed: tuple[str, ...], exact_times_s: tuple[float, ...] = ()) -> TrajectoryResult:
+        trajectory = self._merged(stamp_s, names, tolerance, time_tolerance_s, exact_times_s)
         self._moving = (trajectory, self.driver.joint_state(names).positions, self.driver.time_s())
         try:
             return self.driver.execute(trajectory, allowed, feedback=self._feedback)
@@ -379,7 +384,8 @@ class RobotServer:
         request = decode(payload, m.EXECUTE_REQUEST)
         names = tuple(request.joint_names)
         result = self._run(convert.seconds(request.stamp), names, np.array(request.goal_tolerance, dtype=float),
-                           float(request.goal_time_tolerance_s), tuple(request.allowed_contacts))
+                           float(request.goal_time_tolerance_s), tuple(request.allowed_contacts),
+                           tuple(float(t) for t in request.time_from_start_s))
         reply = message_class(m.EXECUTE_REPLY)(
             status=result.status, message=result.message, final_error=np.asarray(result.final_error, dtype=float),
             duration_s=result.duration_s, clock=convert.ros_time(self.driver.time_s()))
