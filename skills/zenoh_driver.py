@@ -182,14 +182,17 @@ class ZenohDriver(DriverContextMixin):
         LOG.info("connected to %s (%s clock)", self.endpoint, "lockstep" if self._lockstep else "robot")
 
     def _probe_lockstep(self, deadline: float) -> bool:
+        """True when the ``emdb/lockstep/step`` service answers (a query nobody serves returns at once)."""
         if self.config.clock != "auto":
             return self.config.clock == "lockstep"
+        request = encode(message_class(m.STEP_REQUEST)(duration_s=0.0), m.STEP_REQUEST)
         while time.monotonic() < deadline:
-            replies = list(self._session.get(keys.STEP, payload=encode(
-                message_class(m.STEP_REQUEST)(duration_s=0.0), m.STEP_REQUEST), timeout=0.2))
+            streaming = keys.JOINT_STATES in self._latest  # then the peer's declarations have arrived too
+            replies = list(self._session.get(keys.STEP, payload=request,
+                                             timeout=max(0.05, deadline - time.monotonic())))
             if any(r.ok is not None for r in replies):
                 return True
-            if keys.JOINT_STATES in self._latest:
+            if streaming:
                 return False  # a robot streaming joint states without the lockstep service
             time.sleep(0.02)
         return False
