@@ -540,7 +540,10 @@ class ZenohDriver(DriverContextMixin):
         return reply
 
     def attach(self, side: Side, object_name: str) -> GraspResult:
-        """Asks ``side``'s hand to close on ``object_name`` (``emdb/grasp``); a lost link is ``disconnected``."""
+        """Asks ``side``'s hand to close on ``object_name`` (``emdb/grasp``); no link is ``disconnected``."""
+        if self._session is None:
+            return GraspResult("disconnected", side, object_name, math.nan,
+                               self._lost_reason or f"not connected to {self.endpoint}")
         reply = self._grasp(side, object_name, "attach")
         if reply is None:
             return GraspResult("disconnected", side, object_name, math.nan, self._lost("no reply to attach"))
