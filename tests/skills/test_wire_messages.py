@@ -45,7 +45,8 @@ def test_trajectory_split_per_controller_keeps_values_exact() -> None:
     assert len(back) == 5
     for original, got in zip(points, back, strict=True):
         assert np.array_equal(got.positions, original.positions[1:])
-        assert got.velocities is not None and np.array_equal(got.velocities, original.velocities[1:])
+        assert got.velocities is not None and original.velocities is not None
+        assert np.array_equal(got.velocities, original.velocities[1:])
         assert got.time_from_start_s == pytest.approx(original.time_from_start_s, abs=1e-9)
 
 

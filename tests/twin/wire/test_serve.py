@@ -121,7 +121,7 @@ def test_malformed_messages_are_counted_and_nothing_crashes(driver: ZenohDriver,
         assert replies and replies[0].err is not None
         time.sleep(0.3)
     finally:
-        intruder.close()
+        intruder.close()  # type: ignore[no-untyped-call]
     assert driver.stats["malformed"] >= 1
     driver.advance(0.05)
     assert driver.execute(_move(driver, -0.05)).status == "reached"
