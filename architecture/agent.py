@@ -18,7 +18,7 @@ from architecture.bootstrap import EFFECTANCE_NAMES, EXTERNAL_NAMES, NOVELTY_NAM
 from architecture.config import ConditionConfig
 from architecture.drives import Drive, ExponentialDrive
 from architecture.effectance import TOP_DOWN, ExternalEffectance, InternalEffectance, make_external, make_internal
-from architecture.events import GOAL_LEARNED, LINK_CREATED, NODE_CREATED, MemoryEvent
+from architecture.events import GOAL_LEARNED, LINK_CREATED, NODE_CREATED, IterationFacts, MemoryEvent
 from architecture.goals import Goal, LearnedSpaceGoal, RewardContext
 from architecture.learning import Sample, add_policy_points, create_nodes
 from architecture.memory import LongTermMemory
@@ -32,45 +32,24 @@ from architecture.world_api import ObservationLike, WorldLike
 Percept = npt.NDArray[np.float64]
 
 
-@dataclass
-class StepResult:
-    """What one iteration did (the runner turns it into records and files).
+@dataclass(frozen=True, kw_only=True)
+class StepResult(IterationFacts):
+    """What one iteration did, as the runner needs it (it turns it into records and files).
 
     Attributes:
-        iteration: global iteration number (1-based).
-        trial: index of the trial the iteration belongs to (0-based).
-        iteration_in_trial: 1-based position inside the trial.
-        stage: the world's curriculum stage during the action.
-        policy: the policy actually run (novelty reports the task policy it ran).
-        selected: the policy chosen by the softmax.
-        success: the world reported the policy's precondition held (intrinsic policies: True).
-        percept_before: perception before the action. percept_after: after it (before any reset).
-        sensors: reward sensors after the action.
-        rewards: reward of every active goal and unlinked active drive.
+        selected: the policy chosen by the softmax (``policy`` is the one run: novelty reports the task policy).
         activations: the snapshot taken before the action.
         samples: points and anti-points added in step 9.
         events: memory events of the iteration.
         trial_ended: a trial ended at this iteration. finished: it ended on the terminal mission.
-        reason: why the world reported failure ("" on success and for intrinsic policies).
     """
 
-    iteration: int
-    trial: int
-    iteration_in_trial: int
-    stage: int
-    policy: str
     selected: str
-    success: bool
-    percept_before: Percept
-    percept_after: Percept
-    sensors: dict[str, float]
-    rewards: dict[str, float]
     activations: dict[str, float]
     samples: list[Sample] = field(default_factory=list)
     events: list[MemoryEvent] = field(default_factory=list)
     trial_ended: bool = False
     finished: bool = False
-    reason: str = ""
 
 
 class Agent:
@@ -236,11 +215,14 @@ class Agent:
         if self.prospection is not None:
             self.prospection.update(self.memory, self.store)
         self.iteration_in_trial += 1                                                 # 11
-        result = StepResult(self.iteration, self.trial, self.iteration_in_trial, stage, ran, selected, success,
-                            old_x, new_x, dict(self.sensors), reported, old_act, samples, events, reason=reason)
         finished = self.world_finished()
-        if self.iteration_in_trial >= self.condition.learning.iterations_per_trial or finished:
-            result.trial_ended, result.finished = True, finished
+        trial_ended = self.iteration_in_trial >= self.condition.learning.iterations_per_trial or finished
+        result = StepResult(iteration=self.iteration, trial=self.trial, iteration_in_trial=self.iteration_in_trial,
+                            stage=stage, policy=ran, selected=selected, success=success, percept_before=old_x,
+                            percept_after=new_x, sensors=dict(self.sensors), rewards=reported, activations=old_act,
+                            samples=samples, events=events, reason=reason, trial_ended=trial_ended,
+                            finished=trial_ended and finished)
+        if trial_ended:
             self.trial += 1
             self.iteration_in_trial = 0
             self._observe_sensors(world.reset())

@@ -29,9 +29,18 @@ class RunStart:
     percept_fields: tuple[str, ...]
 
 
-@dataclass(frozen=True)
-class IterationRecord:
-    """One iteration of the cycle, after learning (rewards keyed by goal or drive name)."""
+@dataclass(frozen=True, kw_only=True)
+class IterationFacts:
+    """What one iteration did: the one definition of the fields every per-iteration record shares.
+
+    Attributes:
+        iteration: global iteration number (1-based). trial: the trial it belongs to (0-based).
+        iteration_in_trial: 1-based position inside the trial. stage: the curriculum stage during the action.
+        policy: the policy actually run. success: the world reported that its precondition (or skill) held.
+        percept_before: perception before the action. percept_after: after it (before any reset).
+        sensors: reward sensors after the action. rewards: reward of every active goal and unlinked active drive.
+        reason: why the world reported failure ("" on success and for intrinsic policies).
+    """
 
     iteration: int
     trial: int
@@ -43,11 +52,17 @@ class IterationRecord:
     percept_after: npt.NDArray[np.float64]
     sensors: dict[str, float]
     rewards: dict[str, float]
+    reason: str = ""
+
+
+@dataclass(frozen=True, kw_only=True)
+class IterationRecord(IterationFacts):
+    """One iteration as observers see it: its facts plus the activations after learning and the node counts."""
+
     goal_activations: dict[str, float]
     drive_activations: dict[str, float]
     policy_activations: dict[str, float]
     node_counts: dict[str, int] = field(default_factory=dict)
-    reason: str = ""
 
 
 @dataclass(frozen=True)

@@ -65,9 +65,11 @@ def _scripted_bag(path: Path, seed: int, flip_success_at: int | None = None) -> 
             policy = POLICY_NAMES[int(choices.integers(len(POLICY_NAMES)))]
             after = world.execute(policy)
             success = bool(after.info["success"]) ^ (iteration == flip_success_at)
-            recorder.on_iteration(IterationRecord(iteration, trial, k, int(world.stage), policy, success,
-                                                  observation.percept, after.percept, dict(after.sensors),
-                                                  {}, {}, {}, {}))
+            recorder.on_iteration(IterationRecord(
+                iteration=iteration, trial=trial, iteration_in_trial=k, stage=int(world.stage), policy=policy,
+                success=success, percept_before=observation.percept, percept_after=after.percept,
+                sensors=dict(after.sensors), rewards={}, goal_activations={}, drive_activations={},
+                policy_activations={}))
             observation = after
         recorder.on_trial_end(TrialRecord(iteration, trial, 6, False))
         observation = world.reset()
