@@ -9,7 +9,7 @@ from typing import Protocol
 import numpy as np
 
 from skills.config import MotionConfig
-from skills.driver import RobotDriver
+from skills.driver import RobotDriver, TrajectoryResult
 from skills.errors import SkillsError
 from skills.ik import IkSettings, IkSolver, solve_dls
 from skills.kinematics import RobotKinematics, Side, Vector
@@ -23,11 +23,14 @@ class SkillResult:
         success: the skill reached its goal.
         reason: why not (empty on success).
         sim_time_s: robot time the skill took.
+        trajectories: the result of every trajectory the skill executed, in order (the last one of a failed
+            skill says why it stopped when the failure was a motion's).
     """
 
     success: bool
     reason: str
     sim_time_s: float
+    trajectories: tuple[TrajectoryResult, ...] = ()
 
 
 @dataclass
@@ -43,6 +46,7 @@ class SkillContext:
         fallback_solver: IK solver tried when the first one fails (None: no second try).
         ik_settings: IK tolerances.
         ready_q: each arm's parking configuration (torso + 7 joints), computed on first use.
+        trajectory_log: results of the trajectories executed so far (skills report their share).
     """
 
     driver: RobotDriver
@@ -53,6 +57,7 @@ class SkillContext:
     fallback_solver: IkSolver | None = None
     ik_settings: IkSettings = field(default_factory=IkSettings)
     ready_q: dict[Side, Vector] = field(default_factory=dict)
+    trajectory_log: list[TrajectoryResult] = field(default_factory=list)
 
 
 class Skill(Protocol):
@@ -75,11 +80,19 @@ class SkillFailure(SkillsError):
 def timed(context: SkillContext, steps: Callable[[], None]) -> SkillResult:
     """Runs ``steps`` and wraps its outcome into a :class:`SkillResult`; a :class:`SkillFailure` becomes a failure."""
     start = context.driver.time_s()
+    context.trajectory_log.clear()
+    first = 0
     try:
         steps()
     except SkillFailure as failure:
-        return SkillResult(False, str(failure), context.driver.time_s() - start)
-    return SkillResult(True, "", context.driver.time_s() - start)
+        return SkillResult(False, str(failure), context.driver.time_s() - start, _taken(context, first))
+    return SkillResult(True, "", context.driver.time_s() - start, _taken(context, first))
+
+
+def _taken(context: SkillContext, first: int) -> tuple[TrajectoryResult, ...]:
+    taken = tuple(context.trajectory_log[first:])
+    del context.trajectory_log[first:]  # the log only buffers the running skill's results
+    return taken
 
 
 def planar_distance(a: Vector, b: Vector) -> float:

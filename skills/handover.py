@@ -1,4 +1,11 @@
-"""change_hands: passes a small fruit from one hand to the other in front of the robot."""
+"""change_hands: passes a small fruit from one hand to the other in front of the robot.
+
+The giving hand turns palm up under the fruit it holds and presents it on the midline; the receiving hand comes
+down palm-down onto the fruit's top and closes (the driver checks the grasp position and takes the fruit from
+the giver); the giver retracts downwards and parks, and the receiver carries the fruit to the mirror image of where
+it was. Both hands hold the fruit in a palm grasp throughout, so every later put-down is the ordinary palm-down
+one.
+"""
 
 from __future__ import annotations
 
@@ -9,25 +16,25 @@ import numpy as np
 
 from skills.base import SkillContext, SkillFailure, SkillResult, timed
 from skills.geometry import other_side
+from skills.ik import DOWN
 from skills.kinematics import Side
-from skills.manipulation import carry_to, detection, held_offset
-from skills.motion import park, reach
+from skills.manipulation import carry_to, close_hand, detection, held_offset
+from skills.motion import chain_q, move_chain, palm_position, park, reach, solve
 
+UP: Final[np.ndarray] = -DOWN
 #: Where the giving hand presents the fruit (its centre), in front of the robot on the midline; tried in order.
-HANDOVER_CENTRES_M: Final[tuple[tuple[float, float, float], ...]] = ((0.45, 0.0, 0.90), (0.50, 0.0, 0.88),
-                                                                    (0.42, 0.0, 0.93))
-#: The receiving hand carries the fruit this much higher than the giver held it (the side grasp hangs lower).
+HANDOVER_CENTRES_M: Final[tuple[tuple[float, float, float], ...]] = ((0.45, 0.0, 0.90), (0.42, 0.0, 0.93),
+                                                                    (0.48, 0.0, 0.92))
+#: The receiving hand carries the fruit this much higher than the giver held it.
 CARRY_RAISE_M: Final[float] = 0.03
-#: The receiving hand takes the fruit this fraction of its radius below the centre (clear of the giver's fingers).
-GRAB_BELOW_CENTRE: Final[float] = 0.5
-#: The receiving hand first stops this far out (and above), then slides in sideways.
+#: The receiving palm first stops this far above the fruit's top, the giver retracts this far down.
 APPROACH_BACKOFF_M: Final[float] = 0.08
 
 
 @dataclass(frozen=True)
 class ChangeHands:
-    """The ``side`` hand presents its fruit; the other hand takes it from the side and carries it to the mirror
-    image of where it was (so the fruit changes side, as in the discrete world).
+    """The ``side`` hand presents its fruit palm up; the other hand takes it palm down and carries it to the
+    mirror image of where it was (so the fruit changes side, as in the discrete world).
 
     Attributes:
         side: the giving hand.
@@ -39,9 +46,8 @@ class ChangeHands:
     name: str = "change_hands"
 
     def run(self, context: SkillContext) -> SkillResult:
-        """Fails for fruit above the gripper limit, or when the hand-over poses are unreachable."""
+        """Fails for fruit above the gripper limit, or when the hand-over poses are unreachable or refused."""
         def steps() -> None:
-            driver = context.driver
             held, _ = held_offset(context, self.side)
             if held.size_m > self.gripper_limit_m:
                 raise SkillFailure(f"fruit of {held.size_m:.3f} m exceeds the gripper limit {self.gripper_limit_m} m")
@@ -51,17 +57,16 @@ class ChangeHands:
             failures = []
             for centre in HANDOVER_CENTRES_M:
                 try:
-                    self._present_and_approach(context, receiver, held.name, centre)
+                    self._present_and_take(context, receiver, held.name, centre)
                     break
                 except SkillFailure as failure:
                     failures.append(str(failure))
+                    if context.driver.held_object(receiver) is not None:
+                        raise
                     park(context, receiver)
             else:
                 raise SkillFailure(f"no hand-over pose worked: {failures[-1]}")
-            if not driver.attach(receiver, held.name):
-                raise SkillFailure(f"the {receiver} hand could not take {held.name}")
-            driver.advance(context.motion.release_wait_s)
-            park(context, self.side)
+            self._retract_giver(context)
             mirrored = (float(before[0]), -float(before[1]), float(before[2]) + CARRY_RAISE_M)
             try:
                 carry_to(context, receiver, mirrored)
@@ -70,18 +75,26 @@ class ChangeHands:
                 carry_to(context, receiver, (spot[0], spot[1], float(before[2]) + CARRY_RAISE_M))
         return timed(context, steps)
 
-    def _present_and_approach(self, context: SkillContext, receiver: Side, name: str,
-                              centre: tuple[float, float, float]) -> None:
-        carry_to(context, self.side, centre)
+    def _present_and_take(self, context: SkillContext, receiver: Side, name: str,
+                          centre: tuple[float, float, float]) -> None:
+        carry_to(context, self.side, centre)  # palm down to the presenting spot, then turn the palm up there
+        carry_to(context, self.side, centre, axis=UP)
         fruit = detection(context, name)
-        toward = 1.0 if receiver == "left" else -1.0  # the receiver comes from its own side
-        reach_y = float(fruit.position_m[1]) + toward * (fruit.size_m / 2 + context.motion.grasp_gap_m)
-        approach = np.array([0.0, -toward, 0.0])
-        x = float(fruit.position_m[0])
-        z = float(fruit.position_m[2]) - GRAB_BELOW_CENTRE * fruit.size_m / 2
-        back_y = reach_y + toward * APPROACH_BACKOFF_M
-        for step, waypoint in enumerate(((x, back_y, z + APPROACH_BACKOFF_M), (x, back_y, z), (x, reach_y, z))):
-            try:
-                reach(context, receiver, waypoint, allowed=(name,), axis=approach, lock_torso=True)
-            except SkillFailure as failure:
-                raise SkillFailure(f"hand-over approach {step + 1}/3: {failure}") from failure
+        x, y, top = float(fruit.position_m[0]), float(fruit.position_m[1]), fruit.top_z_m
+        above_q = solve(context, receiver, (x, y, top + APPROACH_BACKOFF_M), lock_torso=True)
+        take_q = solve(context, receiver, (x, y, top + context.motion.grasp_gap_m), lock_torso=True, seed=above_q)
+        try:
+            move_chain(context, receiver, above_q, allowed=(name,))
+            move_chain(context, receiver, take_q, allowed=(name,), check=False)
+        except SkillFailure as failure:
+            raise SkillFailure(f"hand-over approach: {failure}") from failure
+        close_hand(context, receiver, name)
+        context.driver.advance(context.motion.release_wait_s)
+
+    def _retract_giver(self, context: SkillContext) -> None:
+        palm = palm_position(context, self.side)
+        try:
+            reach(context, self.side, (palm[0], palm[1], palm[2] - APPROACH_BACKOFF_M), axis=UP, lock_torso=True)
+        except SkillFailure:
+            move_chain(context, self.side, chain_q(context, self.side), check=False)  # stay where it is
+        park(context, self.side)

@@ -1,8 +1,8 @@
-"""Inverse kinematics of one arm's fingertip: a damped-least-squares solver and a pin-pink QP solver.
+"""Inverse kinematics of one arm's hand frame: a damped-least-squares solver and a pin-pink QP solver.
 
 Both are pure functions of a chain, a seed configuration and an :class:`IkTarget`, and both return an
-:class:`IkSolution`; the task is the fingertip position plus, optionally, its approach axis (the tip's x axis;
-roll about it is left free), inside joint limits. ``skills/bench_ik.py`` measures them on the same targets.
+:class:`IkSolution`; the task is the position of a hand frame (fingertip or palm) plus, optionally, its x axis
+(roll about it is left free), inside joint limits. ``skills/bench_ik.py`` measures them on the same targets.
 """
 
 from __future__ import annotations
@@ -14,24 +14,30 @@ from typing import Literal, Protocol
 import numpy as np
 import pinocchio as pin
 
-from skills.kinematics import ChainModel, Vector
+from skills.kinematics import ChainModel, HandFrame, Vector
 
 DOWN: Vector = np.array([0.0, 0.0, -1.0])
 
 
 @dataclass(frozen=True)
 class IkTarget:
-    """What the fingertip should reach (robot base frame).
+    """What a hand frame should reach (robot base frame).
 
     Attributes:
-        position_m: fingertip position.
-        approach_axis: unit vector the tip's x axis (approach direction) should point along; None = position only.
+        position_m: position of the hand frame.
+        approach_axis: unit vector the frame's x axis should point along (the fingertip's approach direction, the
+            palm's normal); None = position only.
         lock_torso: keep the torso lift at its seed value (used when the other arm holds something).
+        frame: which hand frame (``tip`` or ``palm``, see :mod:`skills.kinematics`).
+        second_axis: unit vector the frame's y axis should point along too (fixes the roll: with ``palm``, the
+            fingers' direction); None = roll free. Needs ``approach_axis``, orthogonal to it.
     """
 
     position_m: Vector
     approach_axis: Vector | None = None
     lock_torso: bool = False
+    frame: HandFrame = "tip"
+    second_axis: Vector | None = None
 
 
 @dataclass(frozen=True)
@@ -67,6 +73,8 @@ class IkSettings:
         damping: DLS damping lambda.
         pink_dt_s: pink's integration step per iteration.
         posture_cost: pink posture-task weight (towards the seed).
+        torso_weight: DLS weight of the torso lift against the arm joints (< 1: the arm moves first; the torso is
+            limited to 0.07 m/s, so every centimetre of lift costs 0.14 s).
     """
 
     position_tolerance_m: float = 1e-3
@@ -76,6 +84,7 @@ class IkSettings:
     damping: float = 1e-3
     pink_dt_s: float = 0.5
     posture_cost: float = 1e-3
+    torso_weight: float = 0.02
 
 
 class IkSolver(Protocol):
@@ -86,16 +95,18 @@ class IkSolver(Protocol):
 
 
 def _errors(chain: ChainModel, q: Vector, target: IkTarget) -> tuple[Vector, Vector, pin.SE3]:
-    pose = chain.tip_pose(q)
+    pose = chain.frame_pose(q, target.frame)
     position_error = target.position_m - pose.translation
     if target.approach_axis is None:
         return position_error, np.zeros(3), pose
-    axis = pose.rotation[:, 0]
-    return position_error, np.cross(axis, target.approach_axis), pose
+    axis_error = np.cross(pose.rotation[:, 0], target.approach_axis)
+    if target.second_axis is None:
+        return position_error, axis_error, pose
+    return position_error, np.concatenate([axis_error, np.cross(pose.rotation[:, 1], target.second_axis)]), pose
 
 
 def _axis_angle(axis_error: Vector) -> float:
-    return float(np.arcsin(min(1.0, float(np.linalg.norm(axis_error)))))
+    return max(float(np.arcsin(min(1.0, float(np.linalg.norm(part))))) for part in axis_error.reshape(-1, 3))
 
 
 def _converged(position_error: Vector, axis_error: Vector, settings: IkSettings) -> bool:
@@ -120,15 +131,22 @@ def _dls_attempt(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSet
         position_error, axis_error, pose = _errors(chain, q, target)
         if _converged(position_error, axis_error, settings):
             return q, iteration
-        jacobian = chain.tip_jacobian(q)[:, columns]
+        jacobian = chain.frame_jacobian(q, target.frame)[:, columns]
         if target.approach_axis is None:
             rows, error = jacobian[:3], position_error
         else:
-            axis = pose.rotation[:, 0]
-            projector = np.eye(3) - np.outer(axis, axis)
-            rows = np.vstack([jacobian[:3], projector @ jacobian[3:]])
+            blocks = [jacobian[:3]]
+            for column in range(len(axis_error) // 3):
+                axis = pose.rotation[:, column]
+                blocks.append((np.eye(3) - np.outer(axis, axis)) @ jacobian[3:])
+            rows = np.vstack(blocks)
             error = np.concatenate([position_error, axis_error])
-        step = rows.T @ np.linalg.solve(rows @ rows.T + settings.damping * np.eye(rows.shape[0]), error)
+        weights = np.ones(rows.shape[1])
+        if not target.lock_torso:
+            weights[0] = settings.torso_weight
+        weighted = rows * weights
+        step = weights * (weighted.T @ np.linalg.solve(weighted @ weighted.T + settings.damping
+                                                       * np.eye(rows.shape[0]), error))
         q = q.copy()
         q[columns] += step
         q = np.clip(q, chain.lower, chain.upper)
@@ -166,9 +184,10 @@ class AttemptFn(Protocol):
 
 
 def solve_dls(chain: ChainModel, seed: Vector, target: IkTarget, settings: IkSettings = IkSettings()) -> IkSolution:
-    """Damped least squares ``dq = J^T (J J^T + lambda I)^-1 e`` with joint clipping and seeded restarts.
+    """Weighted damped least squares ``dq = W J^T (J W^2 J^T + lambda I)^-1 e`` with joint clipping and restarts.
 
-    The approach-axis rows are projected orthogonal to the current axis, so roll about it stays free.
+    ``W`` is 1 for the arm joints and ``settings.torso_weight`` for the torso. The approach-axis rows are projected
+    orthogonal to the current axis, so roll about it stays free.
     """
     return _solve_with_restarts(_dls_attempt, chain, seed, target, settings)
 
@@ -182,16 +201,17 @@ class _PinkTasks:
     limits: list[object] = field(default_factory=list)
 
 
-def _pink_tasks(chain: ChainModel, settings: IkSettings) -> _PinkTasks:
+def _pink_tasks(chain: ChainModel, settings: IkSettings, hand_frame: HandFrame) -> _PinkTasks:
     from pink.limits import ConfigurationLimit
     from pink.tasks import FrameTask, PostureTask
 
-    tasks = chain.solver_cache.get("pink")
+    key = f"pink_{hand_frame}"
+    tasks = chain.solver_cache.get(key)
     if not isinstance(tasks, _PinkTasks):
-        frame = FrameTask(chain.model.frames[chain.tip_frame_id].name, position_cost=1.0,
+        frame = FrameTask(chain.model.frames[chain.frame_id(hand_frame)].name, position_cost=1.0,
                           orientation_cost=[0.0, 1.0, 1.0])  # local axes: roll about the approach (x) is free
         tasks = _PinkTasks(frame, PostureTask(cost=settings.posture_cost), [ConfigurationLimit(chain.model)])
-        chain.solver_cache["pink"] = tasks
+        chain.solver_cache[key] = tasks
     return tasks
 
 
@@ -207,13 +227,17 @@ def _rotation_with_x(axis: Vector, current: pin.SE3) -> Vector:
 def _pink_attempt(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSettings) -> tuple[Vector, int]:
     import pink
 
-    tasks = _pink_tasks(chain, settings)
+    tasks = _pink_tasks(chain, settings, target.frame)
     configuration = pink.Configuration(chain.model, chain.data, q.copy())
-    current = chain.tip_pose(q)
+    current = chain.frame_pose(q, target.frame)
     rotation = current.rotation if target.approach_axis is None else _rotation_with_x(target.approach_axis, current)
+    if target.approach_axis is not None and target.second_axis is not None:
+        x = target.approach_axis / np.linalg.norm(target.approach_axis)
+        y = target.second_axis / np.linalg.norm(target.second_axis)
+        rotation = np.column_stack([x, y, np.cross(x, y)])
     frame_task = tasks.frame
     frame_task.set_orientation_cost([0.0, 0.0, 0.0] if target.approach_axis is None  # type: ignore[attr-defined]
-                                    else [0.0, 1.0, 1.0])
+                                    else [0.0, 1.0, 1.0] if target.second_axis is None else [1.0, 1.0, 1.0])
     frame_task.set_target(pin.SE3(rotation, np.asarray(target.position_m, dtype=np.float64)))  # type: ignore[attr-defined]
     tasks.posture.set_target(q.copy())  # type: ignore[attr-defined]
     for iteration in range(1, settings.max_iterations + 1):

@@ -43,10 +43,10 @@ class PressButton:
             button = detection(context, "button")
             x, y, top = float(button.position_m[0]), float(button.position_m[1]), button.top_z_m
             before = driver.button_light()
-            reach(context, self.side, (x, y, top + motion.hover_height_m))
-            reach(context, self.side, (x, y, top - motion.press_depth_m), allowed=("button",))
+            reach(context, self.side, (x, y, top + motion.hover_height_m), frame="tip")
+            reach(context, self.side, (x, y, top - motion.press_depth_m), allowed=("button",), frame="tip")
             driver.advance(0.1)
-            reach(context, self.side, (x, y, top + motion.hover_height_m), allowed=("button",))
+            reach(context, self.side, (x, y, top + motion.hover_height_m), allowed=("button",), frame="tip")
             park(context, self.side)
             if driver.button_light() == before:
                 raise SkillFailure("the button light did not change")

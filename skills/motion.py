@@ -1,12 +1,15 @@
-"""Arm motion primitives: IK to a fingertip target, collision-checked minimum-jerk joint moves, parking.
+"""Arm motion primitives: IK to a hand-frame target, collision-checked joint moves timed within the limits, parking.
 
-Every primitive raises :class:`skills.base.SkillFailure` with a reason instead of moving into a collision or
-towards an unreachable target; the skill turns it into a failed :class:`skills.base.SkillResult`.
+Every move is a straight joint-space line, collision-checked at :data:`PATH_SAMPLES`, timed by
+:func:`skills.trajectory.straight_trajectory` (ruckig, within the URDF velocity and the acceleration limits) and
+executed as one :class:`skills.driver.JointTrajectory`; its :class:`skills.driver.TrajectoryResult` is logged in
+the context and a result other than ``reached`` aborts the skill. Every primitive raises
+:class:`skills.base.SkillFailure` with a reason instead of moving into a collision or towards an unreachable
+target; the skill turns it into a failed :class:`skills.base.SkillResult`.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from typing import Final
 
@@ -14,83 +17,182 @@ import numpy as np
 
 from skills.base import SkillContext, SkillFailure
 from skills.ik import DOWN, IkTarget
-from skills.kinematics import Side, Vector, chain_joint_names
+from skills.kinematics import HandFrame, Side, Vector, chain_joint_names
+from skills.trajectory import straight_trajectory
 
 #: Fractions of a joint path at which the collision check samples it.
-PATH_SAMPLES: Final[tuple[float, ...]] = (0.25, 0.5, 0.75, 1.0)
-#: Parking fingertip position per arm (x, |y|, z): above the table's front corner on the arm's own side.
-READY_TIP_M: Final[tuple[float, float, float]] = (0.30, 0.42, 0.95)
-READY_SEED: Final[tuple[float, ...]] = (0.2, 0.2, -0.6, -1.2, 1.8, 0.0, 0.0, 0.0)
-
-
-def minimum_jerk(fraction: float) -> float:
-    """The minimum-jerk profile 10 s^3 - 15 s^4 + 6 s^5 on [0, 1]."""
-    s = min(max(fraction, 0.0), 1.0)
-    return s ** 3 * (10.0 - 15.0 * s + 6.0 * s * s)
+PATH_SAMPLES: Final[tuple[float, ...]] = tuple(i / 12 for i in range(1, 13))
+#: Parking palm position per arm (x, |y|, z): palm down, fingers forward, high above the table's front corner on
+#: the arm's own side (the posture of a grasp; of a grid of candidates the one with the most clearance, 0.21 m).
+READY_TIP_M: Final[tuple[float, float, float]] = (0.40, 0.25, 1.15)
+READY_FINGERS: Final[tuple[float, float, float]] = (1.0, 0.0, 0.0)
+READY_SEED: Final[tuple[float, ...]] = (0.35, 0.2, -0.6, -1.2, 1.8, 0.0, 0.0, 0.0)
 
 
 def chain_q(context: SkillContext, side: Side) -> Vector:
     """Measured torso + arm configuration of ``side`` (the chain's q order)."""
-    return context.driver.read_joints(chain_joint_names(side))
+    return context.driver.joint_state(chain_joint_names(side)).positions.copy()
+
+
+def frame_position(context: SkillContext, side: Side, frame: HandFrame) -> Vector:
+    """Position of ``side``'s hand frame ``frame`` computed from the measured joints."""
+    chain = context.kinematics.chains[side]
+    return np.asarray(chain.frame_pose(chain_q(context, side), frame).translation, dtype=np.float64)
 
 
 def tip_position(context: SkillContext, side: Side) -> Vector:
     """Fingertip position of ``side`` computed from the measured joints."""
-    chain = context.kinematics.chains[side]
-    return np.asarray(chain.tip_pose(chain_q(context, side)).translation, dtype=np.float64)
+    return frame_position(context, side, "tip")
+
+
+def palm_position(context: SkillContext, side: Side) -> Vector:
+    """Palm grasp point of ``side`` computed from the measured joints."""
+    return frame_position(context, side, "palm")
+
+
+def outward(position_m: Sequence[float]) -> Vector:
+    """The horizontal unit vector from the robot's base towards ``position_m`` (fingers pointing away)."""
+    planar = np.array([float(position_m[0]), float(position_m[1]), 0.0])
+    norm = float(np.linalg.norm(planar))
+    return planar / norm if norm > 1e-9 else np.array([1.0, 0.0, 0.0])
 
 
 def solve(context: SkillContext, side: Side, position_m: Sequence[float], axis: Vector | None = DOWN,
-          lock_torso: bool = False, seed: Vector | None = None) -> Vector:
-    """Returns the chain configuration that puts ``side``'s fingertip at ``position_m`` (approach ``axis``).
+          lock_torso: bool = False, seed: Vector | None = None, frame: HandFrame = "palm",
+          fingers: Vector | None = None) -> Vector:
+    """Returns the chain configuration that puts ``side``'s hand frame at ``position_m`` (its x axis on ``axis``).
+
+    With ``fingers`` (the palm frame's y axis), the fully oriented target is tried first and the roll-free one
+    after it.
 
     Raises:
         SkillFailure: the solver did not meet its tolerances (unreachable target).
     """
+    if fingers is not None and axis is not None:
+        try:
+            return _solve(context, side, position_m, axis, lock_torso, seed, frame, fingers)
+        except SkillFailure:
+            pass
+    return _solve(context, side, position_m, axis, lock_torso, seed, frame, None)
+
+
+def _solve(context: SkillContext, side: Side, position_m: Sequence[float], axis: Vector | None, lock_torso: bool,
+           seed: Vector | None, frame: HandFrame, fingers: Vector | None) -> Vector:
     chain = context.kinematics.chains[side]
     start = chain_q(context, side) if seed is None else seed
-    target = IkTarget(np.asarray(position_m, dtype=np.float64), axis, lock_torso)
+    target = IkTarget(np.asarray(position_m, dtype=np.float64), axis, lock_torso, frame, fingers)
     solution = context.solver(chain, start, target, context.ik_settings)
     if not solution.success and context.fallback_solver is not None:
         fallback = context.fallback_solver(chain, start, target, context.ik_settings)
         solution = fallback if fallback.success else solution
     if not solution.success:
         where = ", ".join(f"{v:.3f}" for v in target.position_m)
-        raise SkillFailure(f"IK failed for the {side} arm at ({where}): {solution.position_error_m * 1000:.0f} mm, "
-                           f"{solution.axis_error_rad:.2f} rad off")
+        raise SkillFailure(f"IK failed for the {side} {frame} at ({where}): "
+                           f"{solution.position_error_m * 1000:.0f} mm, {solution.axis_error_rad:.2f} rad off")
     return solution.q
+
+
+#: Finger directions tried for a palm-down target, as rotations (rad) about the vertical of the outward direction.
+FINGER_TURNS_RAD: Final[tuple[float, ...]] = (0.0, 0.6, -0.6, 1.2, -1.2)
+
+
+def turned(direction: Vector, angle_rad: float) -> Vector:
+    """``direction`` rotated by ``angle_rad`` about the vertical."""
+    c, s = float(np.cos(angle_rad)), float(np.sin(angle_rad))
+    return np.array([c * direction[0] - s * direction[1], s * direction[0] + c * direction[1], direction[2]])
+
+
+def path_collision(context: SkillContext, side: Side, start: Vector, goal: Vector, allowed: Sequence[str]) -> str:
+    """The first collision along the straight joint line from ``start`` to ``goal`` at :data:`PATH_SAMPLES`, or ""."""
+    names = chain_joint_names(side)
+    for fraction in PATH_SAMPLES:
+        hit = context.driver.check_collision(names, start + (goal - start) * fraction, allowed)
+        if hit:
+            return hit
+    return ""
+
+
+def plan_palm(context: SkillContext, side: Side, position_m: Sequence[float], allowed: Sequence[str] = (),
+              axis: Vector = DOWN, lock_torso: bool = False, fingers: Vector | None = None) -> Vector:
+    """A palm configuration at ``position_m`` whose straight path from the measured joints is collision-free.
+
+    Tries the fingers along ``fingers`` (default: pointing away from the robot) turned by each of
+    :data:`FINGER_TURNS_RAD`, then with the roll free; returns the first solution whose path is clear.
+
+    Raises:
+        SkillFailure: no candidate is reachable and clear (the last reason is given).
+    """
+    return plan_palm_pair(context, side, position_m, allowed, axis, lock_torso, fingers)[0]
+
+
+def plan_palm_pair(context: SkillContext, side: Side, position_m: Sequence[float], allowed: Sequence[str] = (),
+                   axis: Vector = DOWN, lock_torso: bool = False, fingers: Vector | None = None,
+                   then_m: Sequence[float] | None = None,
+                   then_allowed: Sequence[str] = ()) -> tuple[Vector, Vector | None]:
+    """Like :func:`plan_palm`, and with ``then_m`` also a second configuration there (same finger direction)
+    whose straight path from the first is clear of everything but ``then_allowed`` (a descent onto an object).
+
+    Raises:
+        SkillFailure: no candidate pair is reachable and clear (the last reason is given).
+    """
+    start = chain_q(context, side)
+    base = outward(position_m) if fingers is None else fingers
+    last = "no candidate"
+    candidates: list[Vector | None] = [turned(base, angle) for angle in FINGER_TURNS_RAD]
+    candidates.append(None)
+    for candidate in candidates:
+        try:
+            q = _solve(context, side, position_m, axis, lock_torso, None, "palm", candidate)
+            hit = path_collision(context, side, start, q, allowed)
+            if hit:
+                raise SkillFailure(f"{side} arm move rejected: {hit}")
+            if then_m is None:
+                return q, None
+            chain = context.kinematics.chains[side]
+            second = _solve(context, side, then_m, axis, lock_torso, q, "palm", chain.palm_pose(q).rotation[:, 1])
+            hit = path_collision(context, side, q, second, then_allowed)
+            if hit:
+                raise SkillFailure(f"{side} arm descent rejected: {hit}")
+            return q, second
+        except SkillFailure as failure:
+            last = str(failure)
+    raise SkillFailure(last)
 
 
 def move_chain(context: SkillContext, side: Side, goal_q: Vector, allowed: Sequence[str] = (),
                check: bool = True) -> None:
-    """Moves ``side``'s chain to ``goal_q`` along a minimum-jerk joint path after collision-checking it.
+    """Moves ``side``'s chain to ``goal_q`` along a straight joint line timed within the limits.
+
+    Args:
+        context: the skill context.
+        side: the arm.
+        goal_q: chain configuration (torso + 7 arm joints).
+        allowed: objects the arm may touch on the way (checked paths and the driver's contact monitor).
+        check: collision-check samples of the path first.
 
     Raises:
-        SkillFailure: a sample of the path collides (nothing moves then).
+        SkillFailure: a sample of the path collides (nothing moves then), or the trajectory did not reach its goal
+            (refused at a limit, collision, timeout, cancelled, disconnected); the result is in the context's log.
     """
-    driver, motion = context.driver, context.motion
+    driver = context.driver
     names = chain_joint_names(side)
-    start = driver.read_joints(names)
-    delta = np.asarray(goal_q, dtype=np.float64) - start
+    start = chain_q(context, side)
+    goal = np.asarray(goal_q, dtype=np.float64)
     if check:
-        for fraction in PATH_SAMPLES:
-            hit = driver.collision(names, start + delta * fraction, allowed)
-            if hit:
-                raise SkillFailure(f"{side} arm move rejected: {hit}")
-    duration = max(motion.min_move_s, float(np.max(np.abs(delta[1:]))) / motion.joint_speed_rad_s,
-                   abs(float(delta[0])) / motion.torso_speed_m_s)
-    period = driver.control_period_s
-    ticks = max(1, math.ceil(duration / period))
-    for tick in range(1, ticks + 1):
-        driver.command_joints(names, start + delta * minimum_jerk(tick / ticks))
-        driver.advance(period)
-    driver.advance(motion.settle_s)
+        hit = path_collision(context, side, start, goal, allowed)
+        if hit:
+            raise SkillFailure(f"{side} arm move rejected: {hit}")
+    trajectory = straight_trajectory(names, start, goal, driver.joint_limits(names), context.motion)
+    result = driver.execute(trajectory, allowed_contacts=allowed)
+    context.trajectory_log.append(result)
+    if not result.ok:
+        raise SkillFailure(f"{side} arm move {result.status}: {result.message}")
 
 
 def reach(context: SkillContext, side: Side, position_m: Sequence[float], allowed: Sequence[str] = (),
-          axis: Vector | None = DOWN, lock_torso: bool = False) -> None:
-    """Solves IK for ``position_m`` and moves there (collision-checked)."""
-    move_chain(context, side, solve(context, side, position_m, axis, lock_torso), allowed)
+          axis: Vector | None = DOWN, lock_torso: bool = False, frame: HandFrame = "palm") -> None:
+    """Solves IK for ``side``'s ``frame`` at ``position_m`` and moves there (collision-checked)."""
+    move_chain(context, side, solve(context, side, position_m, axis, lock_torso, frame=frame), allowed)
 
 
 def ready_configuration(context: SkillContext, side: Side) -> Vector:
@@ -98,12 +200,13 @@ def ready_configuration(context: SkillContext, side: Side) -> Vector:
     if side not in context.ready_q:
         x, y, z = READY_TIP_M
         position = (x, y if side == "left" else -y, z)
-        context.ready_q[side] = solve(context, side, position, seed=np.array(READY_SEED))
+        context.ready_q[side] = solve(context, side, position, seed=np.array(READY_SEED),
+                                      fingers=np.array(READY_FINGERS))
     return context.ready_q[side]
 
 
 def park(context: SkillContext, side: Side) -> None:
-    """Raises ``side``'s fingertip to carry height, then moves the arm to its parking configuration."""
+    """Raises ``side``'s palm to carry height, then moves the arm to its parking configuration."""
     lift(context, side)
     move_chain(context, side, ready_configuration(context, side))
 
@@ -113,19 +216,19 @@ LIFT_FALLBACKS_M: Final[tuple[float, ...]] = (0.0, 0.03, 0.06)
 
 
 def lift(context: SkillContext, side: Side, allowed: Sequence[str] = ()) -> None:
-    """Moves ``side``'s fingertip straight up to the carry height, or as close below it as is reachable.
+    """Moves ``side``'s palm straight up to the carry height, or as close below it as is reachable.
 
     Raises:
         SkillFailure: no lift height is reachable.
     """
-    tip = tip_position(context, side)
+    tip = palm_position(context, side)
     last = ""
     for drop in LIFT_FALLBACKS_M:
         height = context.motion.carry_height_m - drop
         if tip[2] >= height - 0.01:
             return
         try:
-            reach(context, side, (tip[0], tip[1], height), allowed)
+            move_chain(context, side, plan_palm(context, side, (tip[0], tip[1], height), allowed), allowed)
             return
         except SkillFailure as failure:
             last = str(failure)

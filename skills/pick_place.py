@@ -11,13 +11,10 @@ from skills.kinematics import Side
 from skills.manipulation import at_place, detection, grasp, put_down
 from skills.motion import park
 
-#: The scale must read at least this much after a test for the fruit to count as weighed.
-MIN_WEIGHED_KG = 0.003
-
 
 @dataclass(frozen=True)
 class PickFruit:
-    """Grasps ``fruit`` top-down with ``side``'s hand and holds it at carry height above where it lay."""
+    """Grasps ``fruit`` palm-down with ``side``'s hand and holds it at carry height above where it lay."""
 
     fruit: str
     side: Side
@@ -33,7 +30,7 @@ class PickFruit:
 
 @dataclass(frozen=True)
 class TestFruit:
-    """Puts the fruit held by ``side`` on the scale and checks that the scale weighs it."""
+    """Puts the fruit held by ``side`` on the scale and checks that the scale is active (its load cell weighs it)."""
 
     side: Side
     settle_s: float = 0.4
@@ -47,12 +44,12 @@ class TestFruit:
             if side_of(float(scale.position_m[1])) != self.side:
                 raise SkillFailure(f"the scale is not on the {self.side} arm's side")
             put_down(context, self.side, (float(scale.position_m[0]), float(scale.position_m[1])),
-                     scale.top_z_m, allowed=("scale",))
+                     scale.top_z_m + context.motion.release_height_m, allowed=("scale",))
             park(context, self.side)
             context.driver.advance(self.settle_s)
-            mass = context.driver.scale_mass_kg()
-            if mass < MIN_WEIGHED_KG:
-                raise SkillFailure(f"the scale reads {mass * 1000:.0f} g after the test")
+            reading = context.driver.scale_reading()
+            if not reading.active:
+                raise SkillFailure(f"the scale reads {reading.mass_kg * 1000:.0f} g after the test (inactive)")
         return timed(context, steps)
 
 
@@ -69,7 +66,7 @@ class PlaceFruit:
         """Fails when the spot is out of reach or the fruit does not come to rest on it."""
         def steps() -> None:
             spot = context.centre_spots_m[other_side(self.side)]
-            released = put_down(context, self.side, spot, self.table_z_m)
+            released = put_down(context, self.side, spot, self.table_z_m + context.motion.release_height_m)
             park(context, self.side)
             if not at_place(context, released, spot, self.tolerance_m):
                 raise SkillFailure(f"{released} did not stay on the centre spot")
@@ -106,11 +103,11 @@ class SortFruit:
                 grasp(context, hand, self.fruit)
             if hand != basket_side:
                 relay = context.centre_spots_m[basket_side]
-                released = put_down(context, hand, relay, self.table_z_m)
+                released = put_down(context, hand, relay, self.table_z_m + context.motion.release_height_m)
                 park(context, hand)
                 grasp(context, basket_side, released)
                 hand = basket_side
             put_down(context, hand, (float(basket.position_m[0]), float(basket.position_m[1])),
-                     basket.position_m[2] - basket.height_m / 2, allowed=(basket.name,))
+                     basket.top_z_m + context.motion.basket_drop_m)  # dropped in over the rim
             park(context, hand)
         return timed(context, steps)

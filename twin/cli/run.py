@@ -34,6 +34,8 @@ class RunCommandConfig:
         bag_segment_trials: start a new bag segment every this many trials (0 = never by trials).
         bag_version: rosbag2 metadata version, 8 (ROS 2 Humble and later read it) or 9 (Jazzy and later).
         camera_rate_hz: head-camera images per simulated second in a twin bag (0 = no camera).
+        robot: ``zenoh:ENDPOINT`` runs the mind and skills here against the twin (or robot) served there
+            (``emdb serve``; world ``twin``); "" = the world in this process.
     """
 
     condition: str = "full"
@@ -53,6 +55,7 @@ class RunCommandConfig:
     bag_segment_trials: int = 10
     bag_version: int = 8
     camera_rate_hz: float = 0.1
+    robot: str = ""
 
     @property
     def spec(self) -> RunSpec:
@@ -63,6 +66,10 @@ class RunCommandConfig:
 
     def __post_init__(self) -> None:
         _ = self.spec
+        if self.robot:
+            from twin.wire.robot import parse_robot
+
+            parse_robot(self.robot, self.world)
 
 
 def _observers_for(config: RunCommandConfig) -> Any:
@@ -86,6 +93,12 @@ def run_command(config: RunCommandConfig) -> RunResult:
     """Runs (or resumes) one run as ``config`` says, with progress and observers, and returns how it ended."""
     spec = config.spec
     label = f"resume {Path(spec.resume).name}" if spec.resume else f"{Path(spec.condition).stem} seed {spec.seed}"
+    if config.robot:
+        from twin.wire.robot import robot_world_maker
+
+        maker = robot_world_maker(config.robot)
+        with Progress(label, enabled=config.progress) as progress:
+            return execute_run(spec, _observers_for(config), progress.update, maker)
     with Progress(label, enabled=config.progress) as progress:
         return execute_run(spec, _observers_for(config), progress.update)
 
@@ -94,16 +107,25 @@ def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
     """Converts the parsed arguments into a :class:`RunCommandConfig`."""
     trials = args.trials if args.trials is not None else RunSpec().trials
     return RunCommandConfig(condition=args.condition, seed=args.seed, trials=trials, out=args.out or "",
-                            resume=args.resume or "", world=args.world, max_iterations=args.max_iterations,
+                            resume=args.resume or "", world="twin" if args.robot else args.world,
+                            max_iterations=args.max_iterations,
                             memory=args.memory or "", extend=bool(args.resume) and args.trials is not None,
                             layout=args.layout or "", restart_curriculum=args.restart_curriculum,
                             progress=args.progress, bag=args.bag or "", bag_storage=args.bag_storage,
                             bag_segment_trials=args.bag_segment_trials, bag_version=args.bag_version,
-                            camera_rate_hz=args.camera_rate)
+                            camera_rate_hz=args.camera_rate, robot=args.robot or "")
 
 
 def _main(args: argparse.Namespace) -> int:
-    result = run_command(config_from_args(args))
+    config = config_from_args(args)
+    if config.robot:
+        from twin.wire.robot import run_on_robot
+
+        return run_on_robot(config, run_command, _report)
+    return _report(run_command(config))
+
+
+def _report(result: RunResult) -> int:
     state = "done" if result.done else ("interrupted (resume with --resume)" if result.interrupted else "stopped")
     print(f"{result.run_dir}: {result.trials} trials, {result.iterations} iterations, {state}")
     trials_file = Path(result.run_dir) / "trials.csv"
@@ -155,4 +177,7 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--camera-rate", type=float, default=defaults.camera_rate_hz, metavar="HZ",
                         help="head-camera images per simulated second in a twin bag, 0 = no camera "
                              "(default: %(default)s)")
+    parser.add_argument("--robot", default="", metavar="zenoh:ENDPOINT",
+                        help="run the mind and skills here against the body served at ENDPOINT by `emdb serve` "
+                             "(or a TIAGo++ behind zenoh-bridge-ros2dds); world twin")
     parser.set_defaults(func=_main)

@@ -13,6 +13,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+import numpy as np
+
 from architecture.config import CONDITION_NAMES, ConditionConfig, builtin_condition, load_condition_tables
 from architecture.events import RunObserver
 from architecture.perceptual_class import PerceptualClassConfig
@@ -27,6 +29,8 @@ LOG = logging.getLogger("emdb.experiment")
 
 #: Makes a run's observers once its world exists (the world is handed in so a recorder can attach to it).
 ObserverFactory = Callable[[World], Sequence[RunObserver]]
+#: Builds a run's world from its name, config and generator (default :func:`twin.env.factory.make_world`).
+WorldMaker = Callable[[str, WorldConfig, np.random.Generator], World]
 
 
 @dataclass(frozen=True)
@@ -148,8 +152,10 @@ def can_resume(run_dir: Path) -> bool:
 
 
 def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
-                progress: ProgressCallback | None = None) -> RunResult:
+                progress: ProgressCallback | None = None, world_maker: WorldMaker = make_world) -> RunResult:
     """Runs (or resumes) one run as ``spec`` says and returns how it ended; the world is closed afterwards.
+
+    ``world_maker`` builds the world (``emdb run --robot`` passes one whose body is served by another process).
 
     Raises:
         RunFolderMissingError: ``spec.resume`` names no run folder with a checkpoint.
@@ -157,8 +163,8 @@ def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
     if spec.resume:
         saved = read_run_config(spec.resume)
         rng = run_rng(int(saved["seed"]))
-        world = make_world(str(saved.get("world", spec.world)),
-                           WorldConfig.from_dict(saved.get("world_config") or {}), rng)
+        world = world_maker(str(saved.get("world", spec.world)),
+                            WorldConfig.from_dict(saved.get("world_config") or {}), rng)
         try:
             observers = observers_for(world) if observers_for else ()
             return resume(spec.resume, world, observers, rng=rng, progress=progress,
@@ -181,7 +187,7 @@ def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
                            perceptual_class=spec.perceptual_class or PerceptualClassConfig(),
                            restart_curriculum=spec.restart_curriculum)
     rng = run_rng(spec.seed)
-    world = make_world(spec.world, world_config, rng)
+    world = world_maker(spec.world, world_config, rng)
     try:
         observers = observers_for(world) if observers_for else ()
         return run(run_config, world, observers, rng=rng, progress=progress)

@@ -19,14 +19,16 @@ BODY_CHECK_FROM: Final[int] = 5
 OBSTACLES: Final[tuple[str, ...]] = ("table", "scale", "basket_accept", "basket_reject", "button")
 
 
-def first_collision(scene: Scene, moving: Sequence[Side], allowed: Sequence[str], tolerance_m: float) -> str:
-    """Describes the first contact deeper than ``tolerance_m`` of the robot as it is posed now, or returns "".
+def first_collision(scene: Scene, moving: Sequence[Side], allowed: Sequence[str], tolerance_m: float,
+                    clearance_m: float = 0.0) -> str:
+    """Describes the first collision of the robot as it is posed now, or returns "".
 
     Args:
         scene: the scene, with the robot already set to the candidate configuration.
         moving: arms whose links are checked against fixtures and the robot body.
         allowed: fixture names that may be touched.
-        tolerance_m: allowed penetration.
+        tolerance_m: allowed penetration between robot links (body, other arm).
+        clearance_m: distance the moving arms keep from fixtures that are not allowed (closer is a collision).
     """
     robot, client, joints = scene.robot, scene.client, scene.joint_index
     threshold = -tolerance_m
@@ -35,9 +37,9 @@ def first_collision(scene: Scene, moving: Sequence[Side], allowed: Sequence[str]
     for side in moving:
         for link in links[side]:
             for obstacle in OBSTACLES:
-                if obstacle not in allowed and pb.getClosestPoints(robot, scene.fixtures[obstacle], threshold,
+                if obstacle not in allowed and pb.getClosestPoints(robot, scene.fixtures[obstacle], clearance_m,
                                                                    linkIndexA=link, physicsClientId=client):
-                    return f"arm_{side} link {link} hits the {obstacle}"
+                    return f"arm_{side} link {link} comes within {clearance_m * 1000:.0f} mm of the {obstacle}"
             if link < joints[f"arm_{side}_{BODY_CHECK_FROM}_joint"]:
                 continue
             for body_link in body_links:

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from skills.config import MotionConfig
+from skills.driver import ATTACH_TOLERANCE_M, AccelerationDefaults
 from twin.errors import ConfigError, check_flag, check_number
 from twin.world.twin_layout import TwinLayout
 
@@ -31,6 +32,12 @@ class TwinConfig:
             other one is the fallback. DLS first measured best inside skills (docs/benchmarks.md).
         echo_speech: print what the robot says (ask_nicely's request).
         scale_settle_s: time the scale needs to read a steady mass.
+        scale_active_kg: the scale is active while its load cell reads at least this mass.
+        control_rate_hz: rate at which the driver updates motor targets while it executes a trajectory.
+        monitor_rate_hz: rate of the driver's contact, stop and goal checks and of its device polling.
+        attach_tolerance_m: largest distance of a fruit from a hand's power-grasp position for an attach.
+        contact_force_n: a robot contact with a non-allowed body pushing harder than this stops a trajectory.
+        acceleration: acceleration limits the driver reports (the TIAGo++ URDF has none).
     """
 
     layout: TwinLayout = field(default_factory=TwinLayout)
@@ -41,6 +48,12 @@ class TwinConfig:
     ik_solver: str = "dls"
     echo_speech: bool = True
     scale_settle_s: float = 0.4
+    scale_active_kg: float = 0.003
+    control_rate_hz: float = 240.0
+    monitor_rate_hz: float = 60.0
+    attach_tolerance_m: float = ATTACH_TOLERANCE_M
+    contact_force_n: float = 1.0
+    acceleration: AccelerationDefaults = field(default_factory=AccelerationDefaults)
 
     def __post_init__(self) -> None:
         if not isinstance(self.layout, TwinLayout):
@@ -49,6 +62,11 @@ class TwinConfig:
             raise ConfigError(f"twin.motion={self.motion!r}: expected MotionConfig")
         check_number("twin.time_step_s", self.time_step_s, 0, low_open=True)
         check_number("twin.scale_settle_s", self.scale_settle_s, 0, low_open=True)
+        for name in ("scale_active_kg", "control_rate_hz", "monitor_rate_hz", "attach_tolerance_m",
+                     "contact_force_n"):
+            check_number(f"twin.{name}", getattr(self, name), 0, low_open=True)
+        if not isinstance(self.acceleration, AccelerationDefaults):
+            raise ConfigError(f"twin.acceleration={self.acceleration!r}: expected AccelerationDefaults")
         if self.ik_solver not in ("dls", "pink"):
             raise ConfigError(f"twin.ik_solver={self.ik_solver!r}: allowed 'dls', 'pink'")
         for name in ("gui", "echo_speech"):

@@ -9,18 +9,19 @@ also reports ``success=False`` with the skill's reason; the task bookkeeping fol
 
 from __future__ import annotations
 
+import logging
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Final
 
 import numpy as np
 
-from skills.base import Skill, SkillContext, SkillFailure, SkillResult
+from skills.base import Skill, SkillContext, SkillFailure, SkillResult, planar_distance
 from skills.driver import Detection
 from skills.geometry import closest_fruit, find, other_side, side_of
 from skills.handover import ChangeHands
 from skills.ik import IkSolverName, ik_solver
 from skills.interaction import AskNicely, PressButton
-from skills.kinematics import SIDES, RobotKinematics, Side
+from skills.kinematics import SIDES, RobotKinematics, Side, chain_joint_names
 from skills.motion import move_chain, park, ready_configuration
 from skills.pick_place import PickFruit, PlaceFruit, SortFruit, TestFruit
 from twin.sim.camera import CameraImage, HeadCamera, HeadCameraConfig
@@ -45,6 +46,10 @@ from twin.world.frames import sim_polar
 from twin.world.percept import FruitView, SceneView, encode_percept
 from twin.world.task import FruitShopTask, Situation
 
+LOG = logging.getLogger("emdb.twin")
+#: A fruit whose bottom is within this of the scale plate's top rests on the plate.
+ON_PLATE_M: Final[float] = 0.02
+
 
 class EmbodiedWorld(TaskWorld):
     """The fruit shop on the PyBullet twin.
@@ -62,11 +67,12 @@ class EmbodiedWorld(TaskWorld):
         self.twin_config = twin_config or TwinConfig()
         self.task = FruitShopTask(self.config)
         self.scene = build_scene(self.twin_config)
-        self.driver = PyBulletDriver(self.scene, self.twin_config)
+        kinematics = RobotKinematics.from_urdf(prepared_robot_urdf(self.twin_config.cache_dir))
+        self.driver = PyBulletDriver(self.scene, self.twin_config, kinematics)
         layout = self.twin_config.layout
         primary: IkSolverName = "pink" if self.twin_config.ik_solver == "pink" else "dls"
         self.context = SkillContext(
-            self.driver, RobotKinematics.from_urdf(prepared_robot_urdf(self.twin_config.cache_dir)),
+            self.driver, kinematics,
             self.twin_config.motion, {side: centre_spot_xy(layout, side) for side in SIDES},
             solver=ik_solver(primary), fallback_solver=ik_solver("dls" if primary == "pink" else "pink"))
         self.experimenter = SimExperimenter(self.scene, self.driver, self.context)
@@ -97,7 +103,7 @@ class EmbodiedWorld(TaskWorld):
 
     def close(self) -> None:
         """Disconnects the physics client."""
-        self.driver.close()
+        self.driver.shutdown()
 
     # ----------------------------------------------------------------- frames for loggers
     def add_frame_listener(self, listener: Callable[[SceneFrame], None], rate_hz: float) -> None:
@@ -141,7 +147,37 @@ class EmbodiedWorld(TaskWorld):
             button_light=self.driver.button_light(),
             fruit_on_centre_spot=closest is not None and self.on_centre_spot(closest))
 
+    def fruit_on_scale(self) -> str | None:
+        """The free (not held) fruit resting on the scale plate closest to its centre, or None."""
+        detections = self.driver.detect()
+        scale = find(detections, "scale")
+        assert scale is not None
+        held = {self.driver.held_object(side) for side in SIDES}
+        on_plate = [d for d in detections if d.kind == "fruit" and d.name not in held
+                    and max(abs(d.position_m[0] - scale.position_m[0]), abs(d.position_m[1] - scale.position_m[1]))
+                    <= scale.size_m / 2 and abs(d.position_m[2] - d.height_m / 2 - scale.top_z_m) <= ON_PLATE_M]
+        if not on_plate:
+            return None
+        return min(on_plate, key=lambda d: planar_distance(d.position_m, scale.position_m)).name
+
+    def sync_scale(self) -> None:
+        """Makes the task's scale bookkeeping follow the load cell (only while the stage has the scale on).
+
+        The tested fruit leaving the plate deactivates the scale (as a pick does); a fruit weighed on the plate
+        while the task says inactive activates it, and the task draws its verdict (``FruitShopTask.on_test``).
+        """
+        if not self.task.scale_on:
+            return
+        active = self.driver.scale_reading().active
+        if self.task.scale_active and not active:
+            self.task.on_pick(self.task.tested_fruit if self.task.tested_fruit is not None else 0)
+        elif active and not self.task.scale_active:
+            weighed = self.fruit_on_scale()
+            if weighed is not None:
+                self.task.on_test(self._index(weighed), self.rng)
+
     def _observe(self, policy: str, outcome: PolicyOutcome) -> Observation:
+        self.sync_scale()
         view = self.scene_view()
         info: dict[str, Any] = {"policy": policy, "success": outcome.success, "reason": outcome.reason,
                                 "stage": int(self.stage), "state": self.get_state(),
@@ -172,7 +208,13 @@ class EmbodiedWorld(TaskWorld):
             try:
                 park(self.context, side)
             except SkillFailure:
-                move_chain(self.context, side, ready_configuration(self.context, side), check=False)
+                try:  # straight back, allowed to scrape along the fixtures it is stuck on
+                    move_chain(self.context, side, ready_configuration(self.context, side),
+                               allowed=tuple(self.scene.fixtures), check=False)
+                except SkillFailure as failure:  # stuck: the experimenter puts the arm back by hand
+                    LOG.warning("the %s arm cannot park (%s); the experimenter re-parks it", side, failure)
+                    self.driver.reset_joints(chain_joint_names(side), ready_configuration(self.context, side))
+        self.context.trajectory_log.clear()
 
     def _holding(self) -> tuple[Side, str] | None:
         for side in SIDES:
@@ -224,8 +266,7 @@ class EmbodiedWorld(TaskWorld):
             outcome = self._run(SortFruit(accept, self._scale_side(), self.fruit_names()[tested], table_z))
             if outcome.success:
                 self.task.on_sort_from_scale(accept)
-            else:
-                self.task.on_pick(tested)  # the fruit left the scale without reaching a basket
+            # on failure the load cell decides (sync_scale): the scale stays active while the fruit is still on it
             return outcome
         hand: Side = "left" if accept else "right"
         return self._run(SortFruit(accept, hand, None, table_z))

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from skills.base import SkillContext, SkillFailure
 from skills.geometry import closest_fruit, find, side_of
+from skills.hand import held_centre_m
 from skills.kinematics import SIDES, Side, chain_joint_names
 from skills.motion import LIFT_FALLBACKS_M, ready_configuration, solve
 from twin.sim.driver import PyBulletDriver
@@ -67,7 +68,7 @@ class SimExperimenter:
         return self.add(FruitPlacement(spec, "table", xy_m))
 
     def hold(self, name: str, side: Side) -> bool:
-        """Puts fruit ``name`` into ``side``'s hand at carry height above where it lies.
+        """Puts fruit ``name`` into ``side``'s palm (power grasp) at carry height above where it lies.
 
         Returns:
             False when no carry pose above the fruit is reachable (the fruit then stays where it is).
@@ -83,7 +84,7 @@ class SimExperimenter:
             except SkillFailure:
                 continue
             self.driver.reset_joints(chain_joint_names(side), q)
-            tip = self.context.kinematics.chains[side].tip_pose(q).translation
-            place_fruit(self.scene, name, (tip[0], tip[1], tip[2] - motion.grasp_gap_m - fruit.height_m / 2))
-            return self.driver.attach(side, name)
+            palm = self.context.kinematics.chains[side].palm_pose(q)
+            place_fruit(self.scene, name, held_centre_m(palm.translation, palm.rotation[:, 0], fruit))
+            return self.driver.attach(side, name).ok
         return False

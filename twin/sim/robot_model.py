@@ -12,13 +12,12 @@ import hashlib
 import os
 import tempfile
 import xml.etree.ElementTree as ET
-from importlib.metadata import distribution
 from pathlib import Path
 from typing import Final
 
+from skills.kinematics import ROBOT_URDF_RELATIVE, RobotFilesError, example_robot_data_root
 from twin.errors import TwinError
 
-ROBOT_URDF_RELATIVE: Final[str] = "robots/tiago_description/robots/tiago_dual.urdf"
 PACKAGE_PREFIX: Final[str] = "package://example-robot-data/"
 TORSO_JOINT: Final[str] = "torso_lift_joint"
 HEAD_JOINTS: Final[tuple[str, ...]] = ("head_1_joint", "head_2_joint")
@@ -26,7 +25,9 @@ LEFT_ARM_JOINTS: Final[tuple[str, ...]] = tuple(f"arm_left_{i}_joint" for i in r
 RIGHT_ARM_JOINTS: Final[tuple[str, ...]] = tuple(f"arm_right_{i}_joint" for i in range(1, 8))
 MOVABLE_JOINTS: Final[tuple[str, ...]] = (TORSO_JOINT, *HEAD_JOINTS, *LEFT_ARM_JOINTS, *RIGHT_ARM_JOINTS)
 #: Bump when the preprocessing changes, so stale cached files are not reused.
-RECIPE_VERSION: Final[int] = 1
+RECIPE_VERSION: Final[int] = 2
+#: Padding boxes around the Hey5 hands (a planning margin, not a body): dropped so a fruit can touch the palm.
+SAFETY_BOX_SUFFIX: Final[str] = "_safety_box"
 
 
 class RobotModelError(TwinError):
@@ -40,12 +41,9 @@ def example_robot_data_dir() -> Path:
         RobotModelError: the package is not installed or has no TIAGo++ description.
     """
     try:
-        root = Path(str(distribution("example-robot-data").locate_file("cmeel.prefix/share/example-robot-data")))
-    except Exception as error:  # PackageNotFoundError and broken installs alike
-        raise RobotModelError(f"example-robot-data is not installed: {error}") from error
-    if not (root / ROBOT_URDF_RELATIVE).is_file():
-        raise RobotModelError(f"{root / ROBOT_URDF_RELATIVE} does not exist; reinstall example-robot-data")
-    return root
+        return example_robot_data_root()
+    except RobotFilesError as error:
+        raise RobotModelError(str(error)) from error
 
 
 def cache_dir(override: Path | None = None) -> Path:
@@ -68,12 +66,17 @@ def write_atomically(path: Path, text: str) -> None:
 
 
 def prepared_urdf_text(source: Path, package_root: Path) -> str:
-    """Returns the preprocessed URDF text of ``source`` (locked joints, no gazebo/transmission, absolute meshes)."""
+    """Returns the preprocessed URDF text of ``source`` (locked joints, no gazebo/transmission, no hand safety
+    boxes, absolute meshes)."""
     tree = ET.parse(source)
     robot = tree.getroot()
     for tag in ("gazebo", "transmission"):
         for element in robot.findall(tag):
             robot.remove(element)
+    for link in robot.findall("link"):
+        if link.get("name", "").endswith(SAFETY_BOX_SUFFIX):
+            for collision in link.findall("collision"):
+                link.remove(collision)
     for joint in robot.findall("joint"):
         if joint.get("type") != "fixed" and joint.get("name") not in MOVABLE_JOINTS:
             joint.set("type", "fixed")

@@ -34,7 +34,7 @@ class SnapshotConfig:
 
     Attributes:
         out: folder for the PNG files (created).
-        seed: seed of the reset layout.
+        seed: seed of the reset layout; None: the first seed from 0 on whose layout has fruit on the table.
         policies: policies to execute after the reset, before rendering (e.g. ``pick_fruit``).
         width: image width in pixels.
         height: image height in pixels.
@@ -43,7 +43,7 @@ class SnapshotConfig:
     """
 
     out: Path
-    seed: int = 0
+    seed: int | None = None
     policies: tuple[str, ...] = ()
     width: int = 800
     height: int = 600
@@ -79,27 +79,57 @@ def render_view(world: EmbodiedWorld, view: str, width: int, height: int) -> np.
     return np.asarray(rgba, dtype=np.uint8).reshape(height, width, 4)[:, :, :3]
 
 
-def take_snapshots(config: SnapshotConfig) -> list[Path]:
-    """Resets the twin with ``config.seed`` (classify stage), runs ``config.policies``, writes one PNG per view.
+#: Seeds tried for a layout with fruit when no seed is given.
+FRUIT_SEED_SEARCH: int = 50
 
-    Returns:
-        The written files, ``<out>/<view>.png``.
+
+@dataclass(frozen=True)
+class Snapshot:
+    """What ``emdb snapshot`` did.
+
+    Attributes:
+        seed: the layout's seed.
+        files: the written PNG files, ``<out>/<view>.png``.
+        outcomes: per executed policy, (policy, success, reason).
+    """
+
+    seed: int
+    files: list[Path]
+    outcomes: list[tuple[str, bool, str]]
+
+
+def take_snapshots(config: SnapshotConfig) -> Snapshot:
+    """Resets the twin (classify stage), runs ``config.policies``, writes one PNG per view.
+
+    Without ``config.seed`` the first seed from 0 on whose reset layout has fruit on the table is used. A policy
+    that fails is recorded with its reason (the rendering shows the scene as it ended).
+
+    Raises:
+        ConfigError: no seed of the search range lays out any fruit.
     """
     import matplotlib.image
 
     twin = TwinConfig(**{**config.twin.__dict__, "gui": config.gui})
-    world = EmbodiedWorld(WorldConfig(), np.random.default_rng(config.seed), twin)
+    seeds = [config.seed] if config.seed is not None else list(range(FRUIT_SEED_SEARCH))
+    world = EmbodiedWorld(WorldConfig(), np.random.default_rng(seeds[0]), twin)
     try:
         world.set_iteration(iteration_for_stage(Stage.CLASSIFY, world.config))
-        world.reset()
+        for seed in seeds:
+            world.reset(seed)
+            if config.seed is not None or world.fruit_names():
+                break
+        else:
+            raise ConfigError(f"no seed in 0..{FRUIT_SEED_SEARCH - 1} lays out fruit; pass --seed")
+        outcomes = []
         for policy in config.policies:
-            world.execute(policy)
+            observation = world.execute(policy)
+            outcomes.append((policy, bool(observation.info["success"]), str(observation.info["reason"])))
         config.out.mkdir(parents=True, exist_ok=True)
         written = []
         for view in config.views:
             path = config.out / f"{view}.png"
             matplotlib.image.imsave(path, render_view(world, view, config.width, config.height))
             written.append(path)
-        return written
+        return Snapshot(seed, written, outcomes)
     finally:
         world.close()

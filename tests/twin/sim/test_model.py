@@ -46,7 +46,8 @@ def test_cache_folder_follows_the_environment_variable(tmp_path: Path, monkeypat
 
 
 def test_preprocessing_is_deterministic(urdf_path: Path) -> None:
-    from twin.sim.robot_model import ROBOT_URDF_RELATIVE, example_robot_data_dir
+    from skills.kinematics import ROBOT_URDF_RELATIVE
+    from twin.sim.robot_model import example_robot_data_dir
 
     root = example_robot_data_dir()
     assert prepared_urdf_text(root / ROBOT_URDF_RELATIVE, root) == urdf_path.read_text(encoding="utf-8")

@@ -23,6 +23,7 @@ class BenchConfig:
         twin: the PyBullet twin (IK solvers, skills, a scripted classification trial).
         logs: bag-recording overhead (discrete and twin runs).
         twin_trials: scripted trials timed on the twin.
+        wire: the Zenoh link against ``emdb serve`` in another process (``twin.cli.bench.wire``).
         out: optional JSON file for the results.
     """
 
@@ -30,6 +31,7 @@ class BenchConfig:
     twin: bool = False
     logs: bool = False
     twin_trials: int = 10
+    wire: bool = False
     out: str = ""
 
 
@@ -90,6 +92,12 @@ def run_bench(config: BenchConfig) -> dict[str, Any]:
         for recording in recordings:
             print(recording)
         results["logs"] = [vars(r) for r in recordings]
+    if config.wire:
+        from twin.cli.bench.wire import bench_wire, wire_summary_lines
+
+        results["wire"] = bench_wire()
+        for line in wire_summary_lines(results["wire"]):
+            print(line)
     if config.out:
         Path(config.out).write_text(json.dumps(results, indent=1, default=str))
     return results
@@ -97,7 +105,7 @@ def run_bench(config: BenchConfig) -> dict[str, Any]:
 
 def _main(args: argparse.Namespace) -> int:
     run_bench(BenchConfig(mind=not args.no_mind, twin=args.twin or args.all, logs=args.logs or args.all,
-                          twin_trials=args.twin_trials, out=args.out))
+                          twin_trials=args.twin_trials, wire=args.wire, out=args.out))
     return 0
 
 
@@ -106,6 +114,8 @@ def register(subparsers: Any) -> None:
     parser = subparsers.add_parser("bench", help="measure the speed budgets (mind; --twin, --logs, --all)")
     parser.add_argument("--twin", action="store_true", help="also benchmark the PyBullet twin")
     parser.add_argument("--logs", action="store_true", help="also benchmark bag recording")
+    parser.add_argument("--wire", action="store_true",
+                        help="also benchmark the Zenoh link against emdb serve (needs the wire extra)")
     parser.add_argument("--all", action="store_true", help="everything")
     parser.add_argument("--no-mind", action="store_true", help="skip the mind benchmarks")
     parser.add_argument("--twin-trials", type=int, default=10, help="scripted trials timed on the twin")

@@ -189,7 +189,7 @@ def bench_ik(count: int = 300, seed: int = 0) -> list[IkBench]:
                 times.append(solution.solve_time_s * 1000.0)
                 if solution.success:
                     solved += 1
-                    if world.driver.collision(chain_joint_names(side), solution.q):
+                    if world.driver.check_collision(chain_joint_names(side), solution.q):
                         collisions += 1
             results.append(IkBench(name, count, solved / count, _stats(times), collisions))
     finally:

@@ -1,0 +1,64 @@
+"""The Hey5 hand's grasp region and the attach rule every driver applies (one rule, used by all drivers).
+
+A power grasp holds a fruit against the palm: the palm grasp point (``palm`` frame of :mod:`skills.kinematics`)
+lies on the fruit's surface and the fruit's centre lies on the palm normal in front of it. A driver's
+:meth:`~skills.driver.RobotDriver.attach` refuses unless :func:`grasp_distance_m` (the distance between the
+object's centre and that held position) is within its tolerance, and on attach pulls the object onto the held
+position (the closing hand draws it against the palm).
+
+Object shapes are modelled from a detection: height == size is a sphere of that diameter, otherwise an upright
+(in the object's own frame) cylinder of diameter ``size_m`` and length ``height_m``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Final
+
+import numpy as np
+
+from skills.driver import Array, Detection
+
+#: Relative difference below which a detection's height equals its size (a sphere).
+SPHERE_RATIO_TOLERANCE: Final[float] = 1e-6
+
+
+def _rotation(quaternion_xyzw: Array) -> Array:
+    x, y, z, w = (float(v) for v in quaternion_xyzw)
+    norm = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / norm, y / norm, z / norm, w / norm
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+                     [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+                     [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
+
+
+def is_sphere(detection: Detection) -> bool:
+    """True when the detection's height equals its size (a sphere)."""
+    return abs(detection.height_m - detection.size_m) <= SPHERE_RATIO_TOLERANCE * detection.size_m
+
+
+def held_centre_m(palm_position_m: Array, palm_normal: Array, detection: Detection) -> Array:
+    """Where the object's centre sits in a power grasp: its surface on the palm point, its centre on the normal.
+
+    The extent along the normal is the radius, or for a cylinder whose axis is (within 45 degrees) along the
+    normal, half its length.
+    """
+    normal = np.asarray(palm_normal, dtype=np.float64)
+    extent = detection.size_m / 2.0
+    if not is_sphere(detection):
+        axis = _rotation(detection.orientation_xyzw)[:, 2]
+        if abs(float(np.dot(axis, normal))) > math.sqrt(0.5):
+            extent = detection.height_m / 2.0
+    return np.asarray(palm_position_m, dtype=np.float64) + normal * extent
+
+
+def grasp_distance_m(palm_position_m: Array, palm_normal: Array, detection: Detection) -> float:
+    """How far the object is from where a power grasp holds it: the distance of its centre from
+    :func:`held_centre_m` (0 when it touches the palm point, centred in front of the palm).
+
+    Args:
+        palm_position_m: the palm grasp point (same frame as the detection).
+        palm_normal: unit normal out of the palm.
+        detection: the object.
+    """
+    return float(np.linalg.norm(detection.position_m - held_centre_m(palm_position_m, palm_normal, detection)))

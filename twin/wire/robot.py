@@ -1,0 +1,70 @@
+"""``emdb run --robot zenoh:ENDPOINT``: the run's world on a body served by another process, and its failures.
+
+A lost link stops the run with one message saying where its checkpoint is (the run folder holds the last
+trial-end checkpoint) and how to continue once the server is back (``--resume``).
+"""
+
+from __future__ import annotations
+
+import sys
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any, Final
+
+import numpy as np
+
+from skills.errors import DriverDisconnected, DriverTimeout
+from skills.wire.session import endpoint_host
+from skills.zenoh_driver import ZenohDriverConfig
+from twin.errors import ConfigError
+from twin.world.base import World
+from twin.world.config import WorldConfig
+
+ROBOT_SCHEME: Final[str] = "zenoh:"
+
+
+def parse_robot(robot: str, world: str = "twin") -> str:
+    """The endpoint of ``zenoh:ENDPOINT``.
+
+    Raises:
+        ConfigError: another scheme, a malformed endpoint, or a world other than ``twin``.
+    """
+    if not robot.startswith(ROBOT_SCHEME):
+        raise ConfigError(f"robot={robot!r}: expected zenoh:ENDPOINT, e.g. zenoh:tcp/127.0.0.1:7447")
+    endpoint = robot[len(ROBOT_SCHEME):]
+    try:
+        endpoint_host(endpoint)
+    except ValueError as error:
+        raise ConfigError(f"robot={robot!r}: {error}") from error
+    if world != "twin":
+        raise ConfigError(f"robot={robot!r} runs the twin's task on a served body: world must be twin, not {world!r}")
+    return endpoint
+
+
+def robot_world_maker(robot: str, connect_timeout_s: float = 10.0) -> Callable[[str, WorldConfig,
+                                                                                 np.random.Generator], World]:
+    """A world maker for :func:`twin.experiment.runs.execute_run` that connects to the served body."""
+    endpoint = parse_robot(robot)
+
+    def make(name: str, config: WorldConfig, rng: np.random.Generator) -> World:
+        from twin.wire.remote_world import WireWorld
+
+        parse_robot(robot, name)
+        return WireWorld(config, rng, driver_config=ZenohDriverConfig(endpoint=endpoint),
+                         connect_timeout_s=connect_timeout_s)
+
+    return make
+
+
+def run_on_robot(config: Any, run: Callable[[Any], Any], report: Callable[[Any], int]) -> int:
+    """Runs ``run(config)``; a lost or missing link ends it with one line on stderr and exit code 3."""
+    try:
+        return report(run(config))
+    except DriverTimeout as error:
+        print(f"emdb run: {error}", file=sys.stderr)
+        return 3
+    except DriverDisconnected as error:
+        folder = config.resume or config.out or "the run folder"
+        print(f"emdb run: {error}; stopped with the checkpoint of the last finished trial in {folder}; "
+              f"continue with: emdb run --resume {Path(folder)} --robot {config.robot}", file=sys.stderr)
+        return 3
