@@ -40,16 +40,29 @@ def is_sphere(detection: Detection) -> bool:
 def held_centre_m(palm_position_m: Array, palm_normal: Array, detection: Detection) -> Array:
     """Where the object's centre sits in a power grasp: its surface on the palm point, its centre on the normal.
 
-    The extent along the normal is the radius, or for a cylinder whose axis is (within 45 degrees) along the
-    normal, half its length.
+    The extent along the normal is :func:`extent_along_m`.
     """
     normal = np.asarray(palm_normal, dtype=np.float64)
-    extent = detection.size_m / 2.0
+    return np.asarray(palm_position_m, dtype=np.float64) + normal * extent_along_m(detection, normal)
+
+
+def extent_along_m(detection: Detection, normal: Array) -> float:
+    """How far the object's surface lies from its centre along the palm normal in a power grasp.
+
+    The radius, or for a cylinder whose axis is (within 45 degrees) along the normal, half its length.
+    """
     if not is_sphere(detection):
         axis = _rotation(detection.orientation_xyzw)[:, 2]
-        if abs(float(np.dot(axis, normal))) > math.sqrt(0.5):
-            extent = detection.height_m / 2.0
-    return np.asarray(palm_position_m, dtype=np.float64) + normal * extent
+        if abs(float(np.dot(axis, np.asarray(normal, dtype=np.float64)))) > math.sqrt(0.5):
+            return detection.height_m / 2.0
+    return detection.size_m / 2.0
+
+
+def grasp_palm_position_m(detection: Detection, palm_normal: Array, gap_m: float = 0.0) -> Array:
+    """Where the palm grasp point goes to hold ``detection`` with the palm normal ``palm_normal``: the inverse of
+    :func:`held_centre_m`, backed off ``gap_m`` along the normal (the closing hand draws the object in)."""
+    normal = np.asarray(palm_normal, dtype=np.float64)
+    return np.asarray(detection.position_m, dtype=np.float64) - normal * (extent_along_m(detection, normal) + gap_m)
 
 
 def grasp_distance_m(palm_position_m: Array, palm_normal: Array, detection: Detection) -> float:

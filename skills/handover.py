@@ -2,8 +2,8 @@
 
 The giving hand turns palm up under the fruit it holds and presents it on the midline; the receiving hand comes
 down palm-down onto the fruit's top and closes (the driver checks the grasp position and takes the fruit from
-the giver); the giver retracts downwards and parks, and the receiver carries the fruit to the mirror image of where
-it was. Both hands hold the fruit in a palm grasp throughout, so every later put-down is the ordinary palm-down
+the giver); the giver retracts downwards, the receiver carries the fruit to the mirror image of where it was, and the
+giver parks. Both hands hold the fruit in a palm grasp throughout, so every later put-down is the ordinary palm-down
 one.
 """
 
@@ -23,8 +23,8 @@ from skills.motion import chain_q, move_chain, palm_position, park, reach, solve
 
 UP: Final[np.ndarray] = -DOWN
 #: Where the giving hand presents the fruit (its centre), in front of the robot on the midline; tried in order.
-HANDOVER_CENTRES_M: Final[tuple[tuple[float, float, float], ...]] = ((0.45, 0.0, 0.90), (0.42, 0.0, 0.93),
-                                                                    (0.48, 0.0, 0.92))
+HANDOVER_CENTRES_M: Final[tuple[tuple[float, float, float], ...]] = ((0.45, 0.0, 1.00), (0.42, 0.0, 1.03),
+                                                                    (0.48, 0.0, 1.02), (0.40, 0.0, 1.08))
 #: The receiving hand carries the fruit this much higher than the giver held it.
 CARRY_RAISE_M: Final[float] = 0.03
 #: The receiving palm first stops this far above the fruit's top, the giver retracts this far down.
@@ -73,6 +73,7 @@ class ChangeHands:
             except SkillFailure:  # the mirror image is blocked: hold it over the receiver's own centre spot
                 spot = context.centre_spots_m[receiver]
                 carry_to(context, receiver, (spot[0], spot[1], float(before[2]) + CARRY_RAISE_M))
+            park(context, self.side)  # the giver parks once the receiver has carried the fruit away
         return timed(context, steps)
 
     def _present_and_take(self, context: SkillContext, receiver: Side, name: str,
@@ -97,4 +98,3 @@ class ChangeHands:
             reach(context, self.side, (palm[0], palm[1], palm[2] - APPROACH_BACKOFF_M), axis=UP, lock_torso=True)
         except SkillFailure:
             move_chain(context, self.side, chain_q(context, self.side), check=False)  # stay where it is
-        park(context, self.side)

@@ -1,23 +1,31 @@
-"""Grasp and put-down primitives shared by the skills: palm-down power grasps (``docs/fidelity.md``).
+"""Grasp and put-down primitives shared by the skills: top power grasps (``docs/fidelity.md``).
 
-A grasp brings the palm (``palm`` frame, normal pointing down) over the fruit, descends until the palm is
-``grasp_gap_m`` above the fruit's top and asks the driver to close the hand; the driver itself refuses unless the
-fruit lies in the power-grasp position (:mod:`skills.hand`). The held fruit then touches the palm, and carrying
-moves the palm so that the fruit's centre lands where it should.
-"""
+A grasp brings the palm (``palm`` frame) above the fruit, from above at carry height where reachable, then down
+to ``hover_height_m`` above the grasp pose and onto the fruit until the palm is ``grasp_gap_m`` off its surface,
+and asks the driver to close the hand; the driver itself refuses unless the fruit lies in the power-grasp position
+(:mod:`skills.hand`). The palm faces down, or pitched by up to 0.35 rad (fingers down, wrist up) where a flat palm's
+wrist or forearm would touch a fixture next to the fruit. The held fruit then touches the palm, and carrying
+moves the palm so that the fruit's centre lands where it should."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Final
 
 import numpy as np
 
 from skills.base import SkillContext, SkillFailure, planar_distance
 from skills.driver import Detection
 from skills.geometry import find
+from skills.hand import grasp_palm_position_m
 from skills.ik import DOWN
-from skills.kinematics import Side
-from skills.motion import chain_q, lift, move_chain, plan_palm, plan_palm_pair, solve
+from skills.kinematics import Side, Vector
+from skills.motion import FINGER_TURNS_RAD, chain_q, lift, move_chain, outward, plan_palm, plan_pose_path, solve, turned
+
+#: Up in the robot base frame.
+UP: Final[Vector] = np.array([0.0, 0.0, 1.0])
+#: Pitches (rad) of the hand tried for a top grasp: 0 is palm straight down (see :func:`grasp_frames`).
+GRASP_PITCHES_RAD: Final[tuple[float, ...]] = (0.0, 0.2, 0.35)
 
 
 def detection(context: SkillContext, name: str) -> Detection:
@@ -43,8 +51,29 @@ def close_hand(context: SkillContext, side: Side, name: str) -> None:
         raise SkillFailure(f"the {side} hand could not hold {name}: {result.status}: {result.message}")
 
 
+def grasp_frames(toward_m: Sequence[float]) -> list[tuple[Vector, Vector]]:
+    """Palm (normal, fingers) pairs tried for a top power grasp of an object at ``toward_m``, in order.
+
+    The fingers point away from the robot turned by each of :data:`skills.motion.FINGER_TURNS_RAD` about the
+    vertical; for each pitch of :data:`GRASP_PITCHES_RAD` the fingers tilt down by it and the palm normal tilts
+    from straight down towards the wrist, which raises the wrist and forearm clear of the fixtures next to the
+    object (flat palms first).
+    """
+    base = outward(toward_m)
+    frames = []
+    for pitch in GRASP_PITCHES_RAD:
+        c, s = float(np.cos(pitch)), float(np.sin(pitch))
+        for angle in FINGER_TURNS_RAD:
+            along = turned(base, angle)
+            frames.append((-c * UP - s * along, c * along - s * UP))
+    return frames
+
+
 def grasp(context: SkillContext, side: Side, name: str) -> None:
-    """Picks object ``name`` with a palm-down power grasp of ``side``'s hand and lifts it to the carry height.
+    """Picks object ``name`` with a top power grasp of ``side``'s hand and lifts it to the carry height.
+
+    Of :func:`grasp_frames`, the first whose hover pose (``hover_height_m`` above the grasp pose) and descent are
+    reachable and clear is used; the descent ends ``grasp_gap_m`` off the object along the palm normal.
 
     Raises:
         SkillFailure: the hand is busy, the object is unreachable, a move fails, or the driver refuses the grasp.
@@ -53,19 +82,40 @@ def grasp(context: SkillContext, side: Side, name: str) -> None:
     if driver.held_object(side) is not None:
         raise SkillFailure(f"the {side} hand already holds {driver.held_object(side)}")
     target = detection(context, name)
-    x, y = float(target.position_m[0]), float(target.position_m[1])
-    top = target.top_z_m
-    pre_q, grasp_q = plan_palm_pair(context, side, (x, y, top + motion.hover_height_m),
-                                    then_m=(x, y, top + motion.grasp_gap_m), then_allowed=(name,))
-    assert grasp_q is not None
-    move_chain(context, side, pre_q)
-    move_chain(context, side, grasp_q, allowed=(name,), check=False)  # the descent checked with the hover pose
+    last = "no grasp pose"
+    for normal, fingers in grasp_frames(tuple(float(v) for v in target.position_m)):
+        palm = grasp_palm_position_m(target, normal, motion.grasp_gap_m)
+        hover = palm + UP * motion.hover_height_m
+        above = np.array([hover[0], hover[1], max(hover[2], motion.carry_height_m)])
+        descent = [(tuple(hover), ()), (tuple(palm), (name,))]
+        try:  # from above at carry height (clear of the fixtures), else straight to the hover pose
+            path = _first_path(context, side, [[(tuple(above), ()), *descent], descent], normal, fingers)
+            break
+        except SkillFailure as failure:
+            last = str(failure)
+    else:
+        raise SkillFailure(last)
+    for q in path[:-1]:
+        move_chain(context, side, q, check=False)  # every segment was checked when planned
+    move_chain(context, side, path[-1], allowed=(name,), check=False)
     try:
         close_hand(context, side, name)
     except SkillFailure:
         lift(context, side)
         raise
     lift(context, side)
+
+
+def _first_path(context: SkillContext, side: Side,
+                options: Sequence[Sequence[tuple[Sequence[float], Sequence[str]]]], normal: Vector,
+                fingers: Vector) -> list[Vector]:
+    last = "no path"
+    for waypoints in options:
+        try:
+            return plan_pose_path(context, side, waypoints, normal, fingers)
+        except SkillFailure as failure:
+            last = str(failure)
+    raise SkillFailure(last)
 
 
 def held_offset(context: SkillContext, side: Side) -> tuple[Detection, np.ndarray]:

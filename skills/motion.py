@@ -93,7 +93,7 @@ def _solve(context: SkillContext, side: Side, position_m: Sequence[float], axis:
 
 
 #: Finger directions tried for a palm-down target, as rotations (rad) about the vertical of the outward direction.
-FINGER_TURNS_RAD: Final[tuple[float, ...]] = (0.0, 0.6, -0.6, 1.2, -1.2)
+FINGER_TURNS_RAD: Final[tuple[float, ...]] = (0.0, 0.5, -0.5, 1.0, -1.0, 1.5, -1.5, 2.0, -2.0, 2.6, -2.6, 3.14)
 
 
 def turned(direction: Vector, angle_rad: float) -> Vector:
@@ -135,28 +135,42 @@ def plan_palm_pair(context: SkillContext, side: Side, position_m: Sequence[float
     Raises:
         SkillFailure: no candidate pair is reachable and clear (the last reason is given).
     """
-    start = chain_q(context, side)
     base = outward(position_m) if fingers is None else fingers
     last = "no candidate"
     candidates: list[Vector | None] = [turned(base, angle) for angle in FINGER_TURNS_RAD]
     candidates.append(None)
     for candidate in candidates:
         try:
-            q = _solve(context, side, position_m, axis, lock_torso, None, "palm", candidate)
-            hit = path_collision(context, side, start, q, allowed)
-            if hit:
-                raise SkillFailure(f"{side} arm move rejected: {hit}")
-            if then_m is None:
-                return q, None
-            chain = context.kinematics.chains[side]
-            second = _solve(context, side, then_m, axis, lock_torso, q, "palm", chain.palm_pose(q).rotation[:, 1])
-            hit = path_collision(context, side, q, second, then_allowed)
-            if hit:
-                raise SkillFailure(f"{side} arm descent rejected: {hit}")
-            return q, second
+            waypoints = [(position_m, allowed)] if then_m is None else [(position_m, allowed), (then_m, then_allowed)]
+            path = plan_pose_path(context, side, waypoints, axis, candidate, lock_torso)
+            return path[0], (path[1] if then_m is not None else None)
         except SkillFailure as failure:
             last = str(failure)
     raise SkillFailure(last)
+
+
+def plan_pose_path(context: SkillContext, side: Side, waypoints: Sequence[tuple[Sequence[float], Sequence[str]]],
+                   axis: Vector, fingers: Vector | None, lock_torso: bool = False) -> list[Vector]:
+    """Configurations putting the palm on each waypoint's position in turn (normal ``axis``; fingers along
+    ``fingers`` at the first, then kept), each reached on a straight joint path from the one before (the first
+    from the measured joints) that is clear of everything but that waypoint's allowed objects.
+
+    Raises:
+        SkillFailure: a pose is unreachable or a path collides.
+    """
+    previous = chain_q(context, side)
+    chain = context.kinematics.chains[side]
+    path: list[Vector] = []
+    for index, (position_m, allowed) in enumerate(waypoints):
+        seed = None if index == 0 else previous
+        along = fingers if index == 0 else chain.palm_pose(previous).rotation[:, 1]
+        q = _solve(context, side, position_m, axis, lock_torso, seed, "palm", along)
+        hit = path_collision(context, side, previous, q, allowed)
+        if hit:
+            raise SkillFailure(f"{side} arm {'move' if index == 0 else 'descent'} rejected: {hit}")
+        path.append(q)
+        previous = q
+    return path
 
 
 def move_chain(context: SkillContext, side: Side, goal_q: Vector, allowed: Sequence[str] = (),

@@ -344,6 +344,19 @@ class PyBulletDriver(DriverContextMixin):
         body = self._body(object_name)
         pb.resetBasePositionAndOrientation(body, list(held_centre_m(point, normal, found)),
                                            list(found.orientation_xyzw), physicsClientId=self._client)
+        self._hold_object(side, object_name)
+        return GraspResult("attached", side, object_name, distance)
+
+    def restore_grasp(self, side: Side, object_name: str) -> None:
+        """Makes ``side``'s hand hold fruit ``name`` where it is now, without the grasp check (scene control:
+        restoring a saved state whose fruit pose already is the held one)."""
+        self._require()
+        if object_name in self._pins:
+            pb.removeConstraint(self._pins.pop(object_name), physicsClientId=self._client)
+        self._hold_object(side, object_name)
+
+    def _hold_object(self, side: Side, object_name: str) -> None:
+        body = self._body(object_name)
         link = self.scene.joint_index[_hand_link(side)]
         hand = pb.getLinkState(self._robot, link, computeForwardKinematics=True, physicsClientId=self._client)
         obj_p, obj_q = pb.getBasePositionAndOrientation(body, physicsClientId=self._client)
@@ -356,7 +369,6 @@ class PyBulletDriver(DriverContextMixin):
             self._set_hand_collision(hand_side, body, enabled=False)
         self._collision_restore = [(t, b) for t, b in self._collision_restore if b != body]
         self._held[side] = (object_name, constraint)
-        return GraspResult("attached", side, object_name, distance)
 
     def _drop_constraint(self, side: Side) -> str | None:
         if side not in self._held:

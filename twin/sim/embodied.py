@@ -335,6 +335,6 @@ class EmbodiedWorld(TaskWorld):
         for side in SIDES:
             held = state["held"].get(side)
             if held is not None:
-                self.driver.attach(side, held)
+                self.driver.restore_grasp(side, held)
         self.driver.set_button_light(bool(state["button_light"]))
         self.task.set_state(state["task"])

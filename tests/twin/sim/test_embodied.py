@@ -121,7 +121,7 @@ def test_factory_and_gymnasium_environment_give_the_twin() -> None:
         assert isinstance(made, EmbodiedWorld)
     finally:
         made.close()
-    env = gymnasium.make("emdb/FruitShop-v0", world="twin")
+    env = gymnasium.make("twin.env.gym_env:emdb/FruitShop-v0", world="twin")
     try:
         observation, info = env.reset(seed=3)
         assert observation.shape == (10,)
