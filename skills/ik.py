@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
-from typing import Literal, Protocol
+from typing import Final, Literal, Protocol
 
 import numpy as np
 import pinocchio as pin
@@ -94,15 +94,23 @@ class IkSolver(Protocol):
                  settings: IkSettings = ...) -> IkSolution: ...
 
 
+def _cross(a: Vector, b: Vector) -> Vector:
+    """Cross product of two 3-vectors (``np.cross`` costs ~50 us a call in this loop; this ~2 us)."""
+    a0, a1, a2 = float(a[0]), float(a[1]), float(a[2])
+    b0, b1, b2 = float(b[0]), float(b[1]), float(b[2])
+    return np.array([a1 * b2 - a2 * b1, a2 * b0 - a0 * b2, a0 * b1 - a1 * b0])
+
+
 def _errors(chain: ChainModel, q: Vector, target: IkTarget) -> tuple[Vector, Vector, pin.SE3]:
     pose = chain.frame_pose(q, target.frame)
     position_error = target.position_m - pose.translation
     if target.approach_axis is None:
         return position_error, np.zeros(3), pose
-    axis_error = np.cross(pose.rotation[:, 0], target.approach_axis)
+    rotation = pose.rotation
+    axis_error = _cross(rotation[:, 0], target.approach_axis)
     if target.second_axis is None:
         return position_error, axis_error, pose
-    return position_error, np.concatenate([axis_error, np.cross(pose.rotation[:, 1], target.second_axis)]), pose
+    return position_error, np.concatenate([axis_error, _cross(rotation[:, 1], target.second_axis)]), pose
 
 
 def _axis_angle(axis_error: Vector) -> float:
@@ -125,28 +133,41 @@ def _seeds(chain: ChainModel, seed: Vector, target: IkTarget, settings: IkSettin
     return seeds
 
 
+#: A DLS attempt stops early when its error has not shrunk by this factor over :data:`STALL_ITERATIONS`.
+STALL_FACTOR: Final[float] = 0.99
+STALL_ITERATIONS: Final[int] = 25
+
+
 def _dls_attempt(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSettings) -> tuple[Vector, int]:
     columns = slice(1, None) if target.lock_torso else slice(0, None)
+    n_columns = chain.model.nq - (1 if target.lock_torso else 0)
+    weights = np.ones(n_columns)
+    if not target.lock_torso:
+        weights[0] = settings.torso_weight
+    n_rows = 3 if target.approach_axis is None else 6 if target.second_axis is None else 9
+    damping = settings.damping * np.eye(n_rows)
+    history: list[float] = []
     for iteration in range(1, settings.max_iterations + 1):
         position_error, axis_error, pose = _errors(chain, q, target)
         if _converged(position_error, axis_error, settings):
             return q, iteration
+        size = float(np.linalg.norm(position_error)) + float(np.linalg.norm(axis_error))
+        history.append(size)
+        if len(history) > STALL_ITERATIONS and size > STALL_FACTOR * history[-1 - STALL_ITERATIONS]:
+            return q, iteration  # stalled: a restart or another candidate is the better use of the time
         jacobian = chain.frame_jacobian(q, target.frame)[:, columns]
         if target.approach_axis is None:
             rows, error = jacobian[:3], position_error
         else:
             blocks = [jacobian[:3]]
+            angular = jacobian[3:]
             for column in range(len(axis_error) // 3):
                 axis = pose.rotation[:, column]
-                blocks.append((np.eye(3) - np.outer(axis, axis)) @ jacobian[3:])
+                blocks.append(angular - np.outer(axis, axis @ angular))  # (I - a a^T) J: roll about a free
             rows = np.vstack(blocks)
             error = np.concatenate([position_error, axis_error])
-        weights = np.ones(rows.shape[1])
-        if not target.lock_torso:
-            weights[0] = settings.torso_weight
         weighted = rows * weights
-        step = weights * (weighted.T @ np.linalg.solve(weighted @ weighted.T + settings.damping
-                                                       * np.eye(rows.shape[0]), error))
+        step = weights * (weighted.T @ np.linalg.solve(weighted @ weighted.T + damping, error))
         q = q.copy()
         q[columns] += step
         q = np.clip(q, chain.lower, chain.upper)

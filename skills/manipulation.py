@@ -78,23 +78,11 @@ def grasp(context: SkillContext, side: Side, name: str) -> None:
     Raises:
         SkillFailure: the hand is busy, the object is unreachable, a move fails, or the driver refuses the grasp.
     """
-    driver, motion = context.driver, context.motion
+    driver = context.driver
     if driver.held_object(side) is not None:
         raise SkillFailure(f"the {side} hand already holds {driver.held_object(side)}")
     target = detection(context, name)
-    last = "no grasp pose"
-    for normal, fingers in grasp_frames(tuple(float(v) for v in target.position_m)):
-        palm = grasp_palm_position_m(target, normal, motion.grasp_gap_m)
-        hover = palm + UP * motion.hover_height_m
-        above = np.array([hover[0], hover[1], max(hover[2], motion.carry_height_m)])
-        descent = [(tuple(hover), ()), (tuple(palm), (name,))]
-        try:  # from above at carry height (clear of the fixtures), else straight to the hover pose
-            path = _first_path(context, side, [[(tuple(above), ()), *descent], descent], normal, fingers)
-            break
-        except SkillFailure as failure:
-            last = str(failure)
-    else:
-        raise SkillFailure(last)
+    path = _grasp_path(context, side, target)
     for q in path[:-1]:
         move_chain(context, side, q, check=False)  # every segment was checked when planned
     move_chain(context, side, path[-1], allowed=(name,), check=False)
@@ -106,15 +94,24 @@ def grasp(context: SkillContext, side: Side, name: str) -> None:
     lift(context, side)
 
 
-def _first_path(context: SkillContext, side: Side,
-                options: Sequence[Sequence[tuple[Sequence[float], Sequence[str]]]], normal: Vector,
-                fingers: Vector) -> list[Vector]:
-    last = "no path"
-    for waypoints in options:
-        try:
-            return plan_pose_path(context, side, waypoints, normal, fingers)
-        except SkillFailure as failure:
-            last = str(failure)
+def _grasp_path(context: SkillContext, side: Side, target: Detection) -> list[Vector]:
+    """The first clear grasp path of :func:`grasp_frames`: from above at carry height (clear of the fixtures),
+    else straight to the hover pose; every frame with the first IK solver, then every frame with the fallback."""
+    motion = context.motion
+    last = "no grasp pose"
+    for fallback in (False, True):
+        for normal, fingers in grasp_frames(tuple(float(v) for v in target.position_m)):
+            palm = grasp_palm_position_m(target, normal, motion.grasp_gap_m)
+            hover = palm + UP * motion.hover_height_m
+            above = np.array([hover[0], hover[1], max(hover[2], motion.carry_height_m)])
+            descent = [(tuple(hover), ()), (tuple(palm), (target.name,))]
+            for waypoints in ([(tuple(above), ()), *descent], descent):
+                try:
+                    return plan_pose_path(context, side, waypoints, normal, fingers, fallback=fallback)
+                except SkillFailure as failure:
+                    last = str(failure)
+        if context.fallback_solver is None:
+            break
     raise SkillFailure(last)
 
 

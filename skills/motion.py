@@ -77,12 +77,12 @@ def solve(context: SkillContext, side: Side, position_m: Sequence[float], axis: 
 
 
 def _solve(context: SkillContext, side: Side, position_m: Sequence[float], axis: Vector | None, lock_torso: bool,
-           seed: Vector | None, frame: HandFrame, fingers: Vector | None) -> Vector:
+           seed: Vector | None, frame: HandFrame, fingers: Vector | None, use_fallback: bool = True) -> Vector:
     chain = context.kinematics.chains[side]
     start = chain_q(context, side) if seed is None else seed
     target = IkTarget(np.asarray(position_m, dtype=np.float64), axis, lock_torso, frame, fingers)
     solution = context.solver(chain, start, target, context.ik_settings)
-    if not solution.success and context.fallback_solver is not None:
+    if not solution.success and use_fallback and context.fallback_solver is not None:
         fallback = context.fallback_solver(chain, start, target, context.ik_settings)
         solution = fallback if fallback.success else solution
     if not solution.success:
@@ -150,10 +150,12 @@ def plan_palm_pair(context: SkillContext, side: Side, position_m: Sequence[float
 
 
 def plan_pose_path(context: SkillContext, side: Side, waypoints: Sequence[tuple[Sequence[float], Sequence[str]]],
-                   axis: Vector, fingers: Vector | None, lock_torso: bool = False) -> list[Vector]:
+                   axis: Vector, fingers: Vector | None, lock_torso: bool = False,
+                   fallback: bool = True) -> list[Vector]:
     """Configurations putting the palm on each waypoint's position in turn (normal ``axis``; fingers along
     ``fingers`` at the first, then kept), each reached on a straight joint path from the one before (the first
-    from the measured joints) that is clear of everything but that waypoint's allowed objects.
+    from the measured joints) that is clear of everything but that waypoint's allowed objects. Without
+    ``fallback`` only the context's first IK solver is tried (a quick screen of many candidates).
 
     Raises:
         SkillFailure: a pose is unreachable or a path collides.
@@ -164,7 +166,7 @@ def plan_pose_path(context: SkillContext, side: Side, waypoints: Sequence[tuple[
     for index, (position_m, allowed) in enumerate(waypoints):
         seed = None if index == 0 else previous
         along = fingers if index == 0 else chain.palm_pose(previous).rotation[:, 1]
-        q = _solve(context, side, position_m, axis, lock_torso, seed, "palm", along)
+        q = _solve(context, side, position_m, axis, lock_torso, seed, "palm", along, fallback)
         hit = path_collision(context, side, previous, q, allowed)
         if hit:
             raise SkillFailure(f"{side} arm {'move' if index == 0 else 'descent'} rejected: {hit}")

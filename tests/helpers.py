@@ -102,11 +102,15 @@ def arrange_discrete(world: DiscreteEventWorld, situation: Situation) -> None:
 
 
 def arrange_twin(world: EmbodiedWorld, situation: Situation) -> None:
-    """Lays ``situation`` out in the twin (collection fruit at 0.66 m, scale inside its reachable band)."""
+    """Lays ``situation`` out in the twin (collection fruit at 0.66 m, scale inside its reachable band).
+
+    At 0.72 rad the fruit (up to 0.1 m) clears the plate of a scale on its side (|y| of the plate's edge 0.35 m);
+    an overlapping fruit would be pushed off and roll while the skill plans its grasp.
+    """
     world.task.reset()
     layout = world.twin_config.layout
     fruit_y = -_sign(situation.fruit_side)  # REP-103: the robot's right is -y
-    angle = 0.6
+    angle = 0.72
     fruit_xy = (0.66 * math.cos(angle), fruit_y * 0.66 * math.sin(angle))
     scale_xy = (float(np.mean(layout.scale_x_m)), -_sign(situation.scale_side) * float(np.mean(layout.scale_lateral_m)))
     spec = fruit_spec("sphere", situation.size_m, layout.fruit_density_kg_m3)
