@@ -49,6 +49,11 @@ class SceneMirror:
     fixture_xy_m: dict[str, tuple[float, float]] = field(default_factory=dict)
     table_top_z_m: float = 0.0
 
+    @property
+    def fixtures(self) -> dict[str, int]:
+        """Fixture name -> 0, as ``Scene.fixtures`` (no body ids on this side)."""
+        return dict.fromkeys(self.fixture_xy_m, 0)
+
     def update(self, description: dict[str, Any]) -> None:
         """Takes the server's ``describe`` answer."""
         self.fruits = {f["name"]: (0, FruitSpec(f["shape"], float(f["size_m"]), float(f["mass_kg"])))
