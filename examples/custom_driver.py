@@ -1,10 +1,10 @@
-"""Plug a custom ``RobotDriver`` into the skills: a driver that checks and counts every joint command.
+"""Plug a custom ``RobotDriver`` into the skills: a driver that passes every trajectory on and tallies the results.
 
-The skills reach a body only through :class:`skills.driver.RobotDriver`. This script wraps the twin's PyBullet
-driver in ``CheckedDriver``, which counts the commands and those whose targets lie outside the joint limits (a
-real joint-trajectory controller would refuse them; the twin's motors stop at the limit), hands it to the skills
-in place of the twin's own driver, and runs scripted trials of the fruit-classification task on it. A driver for
-a real TIAGo++ implements the same methods (``docs/real-robot.md``).
+The skills reach a body only through :class:`skills.driver.RobotDriver` (contract v2). This script wraps the twin's
+PyBullet driver in ``TallyingDriver``, which passes every call on and counts the trajectories by the status of their
+:class:`skills.driver.TrajectoryResult` (``reached``, ``refused_limit``, ``collision`` ...), hands it to the skills
+in place of the twin's own driver, and runs scripted trials of the fruit-classification task on it. A driver for a
+real TIAGo++ implements the same methods (``docs/real-robot.md``) and can be checked with ``emdb check-driver``.
 
     python examples/custom_driver.py --trials 2
 """
@@ -12,7 +12,9 @@ a real TIAGo++ implements the same methods (``docs/real-robot.md``).
 from __future__ import annotations
 
 import argparse
+import collections
 from collections.abc import Sequence
+from types import TracebackType
 
 from architecture.runtime import configure_process
 
@@ -21,7 +23,17 @@ configure_process()  # one thread per process, before numpy and torch load
 import numpy as np  # noqa: E402
 import numpy.typing as npt  # noqa: E402
 
-from skills.driver import Detection, RobotDriver  # noqa: E402
+from skills.driver import (  # noqa: E402
+    Detection,
+    FeedbackCallback,
+    GraspResult,
+    JointLimits,
+    JointState,
+    JointTrajectory,
+    RobotDriver,
+    ScaleReading,
+    TrajectoryResult,
+)
 from skills.kinematics import Side  # noqa: E402
 from twin.sim.embodied import EmbodiedWorld  # noqa: E402
 from twin.world.config import WorldConfig  # noqa: E402
@@ -31,45 +43,66 @@ from twin.world.task import Stage, iteration_for_stage  # noqa: E402
 Array = npt.NDArray[np.float64]
 
 
-class CheckedDriver:
-    """A ``RobotDriver`` that delegates to ``body`` after checking joint targets against the limits.
+class TallyingDriver:
+    """A ``RobotDriver`` that delegates to ``body`` and counts the trajectory results by status.
 
     Attributes:
         body: the driver that moves the robot.
-        commands: joint commands passed on so far.
-        outside_limits: how many of them had a target outside a joint's position limits.
+        statuses: trajectories executed so far, by the status of their result.
     """
 
     def __init__(self, body: RobotDriver) -> None:
         self.body = body
-        self.commands = 0
-        self.outside_limits = 0
+        self.statuses: collections.Counter[str] = collections.Counter()
 
-    def command_joints(self, names: Sequence[str], positions: Array) -> None:
-        """Counts the command (and whether a target lies outside the limits) and passes it on."""
-        lower, upper = self.body.joint_limits(names)
-        if bool(((positions < lower - 1e-9) | (positions > upper + 1e-9)).any()):
-            self.outside_limits += 1
-        self.commands += 1
-        self.body.command_joints(names, positions)
+    def execute(self, trajectory: JointTrajectory, allowed_contacts: Sequence[str] = (),
+                feedback: FeedbackCallback | None = None) -> TrajectoryResult:
+        """Passes the trajectory on and counts its result's status."""
+        result = self.body.execute(trajectory, allowed_contacts, feedback)
+        self.statuses[result.status] += 1
+        return result
 
-    def joint_limits(self, names: Sequence[str]) -> tuple[Array, Array]:
+    def connect(self, timeout_s: float = 5.0) -> None:
+        self.body.connect(timeout_s)
+
+    def close(self) -> None:
+        self.body.close()
+
+    @property
+    def is_connected(self) -> bool:
+        return self.body.is_connected
+
+    def __enter__(self) -> TallyingDriver:
+        self.connect()
+        return self
+
+    def __exit__(self, kind: type[BaseException] | None, error: BaseException | None,
+                 trace: TracebackType | None) -> None:
+        self.close()
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        return self.body.joint_names
+
+    def joint_state(self, names: Sequence[str] | None = None) -> JointState:
+        return self.body.joint_state(names)
+
+    def joint_limits(self, names: Sequence[str] | None = None) -> JointLimits:
         return self.body.joint_limits(names)
-
-    def read_joints(self, names: Sequence[str]) -> Array:
-        return self.body.read_joints(names)
-
-    def advance(self, duration_s: float) -> None:
-        self.body.advance(duration_s)
 
     def time_s(self) -> float:
         return self.body.time_s()
 
-    @property
-    def control_period_s(self) -> float:
-        return self.body.control_period_s
+    def advance(self, duration_s: float) -> None:
+        self.body.advance(duration_s)
 
-    def attach(self, side: Side, object_name: str) -> bool:
+    def stop(self) -> None:
+        self.body.stop()
+
+    def check_collision(self, names: Sequence[str], positions: Array, allowed: Sequence[str] = ()) -> str:
+        return self.body.check_collision(names, positions, allowed)
+
+    def attach(self, side: Side, object_name: str) -> GraspResult:
         return self.body.attach(side, object_name)
 
     def release(self, side: Side) -> str | None:
@@ -81,14 +114,11 @@ class CheckedDriver:
     def detect(self) -> tuple[Detection, ...]:
         return self.body.detect()
 
+    def scale_reading(self) -> ScaleReading:
+        return self.body.scale_reading()
+
     def button_light(self) -> bool:
         return self.body.button_light()
-
-    def scale_mass_kg(self) -> float:
-        return self.body.scale_mass_kg()
-
-    def collision(self, names: Sequence[str], positions: Array, allowed: Sequence[str] = ()) -> str:
-        return self.body.collision(names, positions, allowed)
 
     def say(self, text: str) -> None:
         self.body.say(text)
@@ -101,9 +131,9 @@ def main() -> None:
     args = parser.parse_args()
     config = WorldConfig()
     world = EmbodiedWorld(config, np.random.default_rng(args.seed))
-    checked = CheckedDriver(world.driver)
-    assert isinstance(checked, RobotDriver)  # the protocol is runtime-checkable: every method is there
-    world.context.driver = checked  # the skills now reach the body only through the custom driver
+    tallying = TallyingDriver(world.driver)
+    assert isinstance(tallying, RobotDriver)  # the protocol is runtime-checkable: every method is there
+    world.context.driver = tallying  # the skills now reach the body only through the custom driver
     world.set_iteration(iteration_for_stage(Stage.CLASSIFY, config))
     expert = ScriptedClassifier(config.percept)
     try:
@@ -112,7 +142,9 @@ def main() -> None:
             print(f"trial {trial + 1}: {outcome.steps} steps, classified: {bool(outcome.classified)}")
     finally:
         world.close()
-    print(f"{checked.outside_limits} of {checked.commands} joint commands had a target outside the joint limits")
+    counts = ", ".join(f"{status} {count}" for status, count in sorted(tallying.statuses.items()))
+    print(f"trajectories by result: {counts}")
+    print(f"{tallying.statuses['reached']} of {sum(tallying.statuses.values())} trajectories reached their goal")
 
 
 if __name__ == "__main__":

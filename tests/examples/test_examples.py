@@ -53,5 +53,5 @@ def test_record_and_replay_writes_a_bag_and_a_gif(tmp_path: Path) -> None:
 def test_a_custom_driver_drives_the_skills() -> None:
     out = _run("custom_driver.py", "--trials", "1", timeout_s=600.0)
     words = out.strip().splitlines()[-1].split()
-    outside, commands = int(words[0]), int(words[2])
-    assert commands > 0 and 0 <= outside <= commands  # the skills moved the robot through the custom driver
+    reached, executed = int(words[0]), int(words[2])
+    assert executed > 0 and 0 < reached <= executed  # the skills moved the robot through the custom driver
