@@ -96,7 +96,8 @@ def grasp(context: SkillContext, side: Side, name: str) -> None:
 
 def _grasp_path(context: SkillContext, side: Side, target: Detection) -> list[Vector]:
     """The first clear grasp path of :func:`grasp_frames`: from above at carry height (clear of the fixtures),
-    else straight to the hover pose; every frame with the first IK solver, then every frame with the fallback."""
+    else straight to the hover pose, whose lift back to carry height is clear too; every frame with the first IK
+    solver, then every frame with the fallback. The lift is not part of the returned path."""
     motion = context.motion
     last = "no grasp pose"
     for fallback in (False, True):
@@ -105,9 +106,11 @@ def _grasp_path(context: SkillContext, side: Side, target: Detection) -> list[Ve
             hover = palm + UP * motion.hover_height_m
             above = np.array([hover[0], hover[1], max(hover[2], motion.carry_height_m)])
             descent = [(tuple(hover), ()), (tuple(palm), (target.name,))]
+            raised = ((float(palm[0]), float(palm[1]), max(float(palm[2]), motion.carry_height_m)), (target.name,))
             for waypoints in ([(tuple(above), ()), *descent], descent):
-                try:
-                    return plan_pose_path(context, side, waypoints, normal, fingers, fallback=fallback)
+                try:  # the lift after the grasp is planned too (then not moved: lift() does it), so it is clear
+                    return plan_pose_path(context, side, [*waypoints, raised], normal, fingers,
+                                          fallback=fallback)[:-1]
                 except SkillFailure as failure:
                     last = str(failure)
         if context.fallback_solver is None:

@@ -234,17 +234,29 @@ LIFT_FALLBACKS_M: Final[tuple[float, ...]] = (0.0, 0.03, 0.06)
 def lift(context: SkillContext, side: Side, allowed: Sequence[str] = ()) -> None:
     """Moves ``side``'s palm straight up to the carry height, or as close below it as is reachable.
 
+    The hand keeps its orientation (palm normal and fingers as measured) where it can, so a pitched grasp does
+    not swing the held fruit into its neighbours; otherwise the palm turns down (:func:`plan_palm`'s candidates).
+
     Raises:
         SkillFailure: no lift height is reachable.
     """
-    tip = palm_position(context, side)
+    pose = context.kinematics.chains[side].palm_pose(chain_q(context, side))
+    tip = np.asarray(pose.translation, dtype=np.float64)
+    normal, fingers = pose.rotation[:, 0].copy(), pose.rotation[:, 1].copy()
     last = ""
     for drop in LIFT_FALLBACKS_M:
         height = context.motion.carry_height_m - drop
         if tip[2] >= height - 0.01:
             return
+        target = (float(tip[0]), float(tip[1]), height)
         try:
-            move_chain(context, side, plan_palm(context, side, (tip[0], tip[1], height), allowed), allowed)
+            move_chain(context, side, plan_pose_path(context, side, [(target, allowed)], normal, fingers)[0],
+                       allowed)
+            return
+        except SkillFailure:
+            pass
+        try:
+            move_chain(context, side, plan_palm(context, side, target, allowed), allowed)
             return
         except SkillFailure as failure:
             last = str(failure)

@@ -1,4 +1,5 @@
-"""Collision check of a robot configuration in the twin: moving arms vs fixtures, the robot body and each other.
+"""Collision check of a robot configuration in the twin: moving arms vs fixtures, fruit, the robot body and each
+other.
 
 Uses ``getClosestPoints`` with a small penetration tolerance (``sim-stack.md`` section 1: position-only IK puts
 the hand or elbow through the table in most cells, so every IK solution is checked before it is executed).
@@ -26,7 +27,7 @@ def first_collision(scene: Scene, moving: Sequence[Side], allowed: Sequence[str]
     Args:
         scene: the scene, with the robot already set to the candidate configuration.
         moving: arms whose links are checked against fixtures and the robot body.
-        allowed: fixture names that may be touched.
+        allowed: fixture and fruit names that may be touched (the driver adds the held fruit).
         tolerance_m: allowed penetration between robot links (body, other arm).
         clearance_m: distance the moving arms keep from fixtures that are not allowed (closer is a collision).
     """
@@ -34,11 +35,12 @@ def first_collision(scene: Scene, moving: Sequence[Side], allowed: Sequence[str]
     threshold = -tolerance_m
     links = {side: [joints[f"arm_{side}_{i}_joint"] for i in CHECKED_ARM_LINKS] for side in SIDES}
     body_links = (-1, joints["torso_lift_joint"])
+    bodies = [(name, scene.fixtures[name]) for name in OBSTACLES if name not in allowed]
+    bodies += [(name, body) for name, (body, _) in scene.fruits.items() if name not in allowed]
     for side in moving:
         for link in links[side]:
-            for obstacle in OBSTACLES:
-                if obstacle not in allowed and pb.getClosestPoints(robot, scene.fixtures[obstacle], clearance_m,
-                                                                   linkIndexA=link, physicsClientId=client):
+            for obstacle, body in bodies:
+                if pb.getClosestPoints(robot, body, clearance_m, linkIndexA=link, physicsClientId=client):
                     return f"arm_{side} link {link} comes within {clearance_m * 1000:.0f} mm of the {obstacle}"
             if link < joints[f"arm_{side}_{BODY_CHECK_FROM}_joint"]:
                 continue

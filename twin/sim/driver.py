@@ -477,7 +477,8 @@ class PyBulletDriver(DriverContextMixin):
         for index, value in zip(indices, positions, strict=True):
             pb.resetJointState(self._robot, index, float(value), physicsClientId=self._client)
         try:
-            return first_collision(self.scene, moving, allowed, self.config.motion.collision_tolerance_m,
+            held = tuple(name for name, _ in self._held.values())
+            return first_collision(self.scene, moving, (*allowed, *held), self.config.motion.collision_tolerance_m,
                                    self.config.motion.clearance_m)
         finally:
             for index, state in zip(indices, saved, strict=True):

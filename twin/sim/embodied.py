@@ -77,6 +77,8 @@ class EmbodiedWorld(TaskWorld):
             solver=ik_solver(primary), fallback_solver=ik_solver("dls" if primary == "pink" else "pink"))
         self.experimenter = SimExperimenter(self.scene, self.driver, self.context)
         self.last_skill: SkillResult | None = None
+        #: Fruits the reset laid on the scale plate: as in the reference they leave the scale inactive.
+        self.laid_on_scale: set[str] = set()
         self._policies: dict[str, Callable[[], PolicyOutcome]] = {
             "pick_fruit": self._pick, "test_fruit": self._test, "accept_fruit": self._accept,
             "discard_fruit": self._discard, "change_hands": self._change_hands, "place_fruit": self._place,
@@ -90,6 +92,7 @@ class EmbodiedWorld(TaskWorld):
         self._reseed(seed)
         self.task.reset()
         self.arrange(draw_arrangement(self.rng, self.config, self.twin_config.layout, self.stage))
+        self.laid_on_scale = set(self.fruits_on_plate())
         return self._observe("reset", PolicyOutcome(True))
 
     def execute(self, policy: str) -> Observation:
@@ -147,8 +150,8 @@ class EmbodiedWorld(TaskWorld):
             button_light=self.driver.button_light(),
             fruit_on_centre_spot=closest is not None and self.on_centre_spot(closest))
 
-    def fruit_on_scale(self) -> str | None:
-        """The free (not held) fruit resting on the scale plate closest to its centre, or None."""
+    def fruits_on_plate(self) -> list[str]:
+        """The free (not held) fruits resting on the scale plate, closest to its centre first."""
         detections = self.driver.detect()
         scale = find(detections, "scale")
         assert scale is not None
@@ -156,25 +159,26 @@ class EmbodiedWorld(TaskWorld):
         on_plate = [d for d in detections if d.kind == "fruit" and d.name not in held
                     and max(abs(d.position_m[0] - scale.position_m[0]), abs(d.position_m[1] - scale.position_m[1]))
                     <= scale.size_m / 2 and abs(d.position_m[2] - d.height_m / 2 - scale.top_z_m) <= ON_PLATE_M]
-        if not on_plate:
-            return None
-        return min(on_plate, key=lambda d: planar_distance(d.position_m, scale.position_m)).name
+        return [d.name for d in sorted(on_plate, key=lambda d: planar_distance(d.position_m, scale.position_m))]
 
     def sync_scale(self) -> None:
         """Makes the task's scale bookkeeping follow the load cell (only while the stage has the scale on).
 
-        The tested fruit leaving the plate deactivates the scale (as a pick does); a fruit weighed on the plate
-        while the task says inactive activates it, and the task draws its verdict (``FruitShopTask.on_test``).
+        The scale counts as weighing when its load cell reads at least the activation mass and a fruit other than
+        one the reset laid there (:attr:`laid_on_scale`, inactive as in the reference) lies on the plate. The
+        tested fruit leaving the plate deactivates the scale (as a pick does); a fruit weighed while the task
+        says inactive activates it, and the task draws its verdict (``FruitShopTask.on_test``).
         """
         if not self.task.scale_on:
             return
-        active = self.driver.scale_reading().active
+        on_plate = self.fruits_on_plate()
+        self.laid_on_scale &= set(on_plate)
+        weighed = [name for name in on_plate if name not in self.laid_on_scale]
+        active = self.driver.scale_reading().active and bool(weighed)
         if self.task.scale_active and not active:
             self.task.on_pick(self.task.tested_fruit if self.task.tested_fruit is not None else 0)
         elif active and not self.task.scale_active:
-            weighed = self.fruit_on_scale()
-            if weighed is not None:
-                self.task.on_test(self._index(weighed), self.rng)
+            self.task.on_test(self._index(weighed[0]), self.rng)
 
     def _observe(self, policy: str, outcome: PolicyOutcome) -> Observation:
         self.sync_scale()
@@ -319,6 +323,7 @@ class EmbodiedWorld(TaskWorld):
             "button_light": self.driver.button_light(),
             "joints": dict(zip(joints, (float(v) for v in self.driver.read_joints(joints)), strict=True)),
             "task": self.task.get_state(),
+            "laid_on_scale": sorted(self.laid_on_scale),
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -338,3 +343,4 @@ class EmbodiedWorld(TaskWorld):
                 self.driver.restore_grasp(side, held)
         self.driver.set_button_light(bool(state["button_light"]))
         self.task.set_state(state["task"])
+        self.laid_on_scale = set(state.get("laid_on_scale", ()))

@@ -11,6 +11,7 @@ same ``trials.csv`` as the in-process twin with the same seed.
 from __future__ import annotations
 
 import json
+import logging
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -23,6 +24,7 @@ from skills.driver import JointState
 from skills.ik import IkSolverName, ik_solver
 from skills.kinematics import SIDES, RobotKinematics
 from skills.zenoh_driver import ZenohDriver, ZenohDriverConfig
+from twin.sim.camera import HeadCameraConfig
 from twin.sim.config import TwinConfig
 from twin.sim.embodied import EmbodiedWorld
 from twin.sim.reset import Arrangement, FruitPlacement, centre_spot_xy
@@ -31,6 +33,8 @@ from twin.sim.scene import FruitSpec, SceneFrame
 from twin.wire.scene_service import arrangement_to_json, placement_to_json
 from twin.world.config import WorldConfig
 from twin.world.task import FruitShopTask
+
+LOG = logging.getLogger(__name__)
 
 Array = npt.NDArray[np.float64]
 
@@ -144,6 +148,7 @@ class WireWorld(EmbodiedWorld):
             solver=ik_solver(primary), fallback_solver=ik_solver("dls" if primary == "pink" else "pink"))
         self.experimenter = RemoteExperimenter(self)  # type: ignore[assignment]
         self.last_skill = None
+        self.laid_on_scale: set[str] = set()
         self._policies = self._policy_table()
         self.refresh()
 
@@ -179,8 +184,14 @@ class WireWorld(EmbodiedWorld):
 
         self.body.add_state_listener(on_state)
 
+    def add_camera_listener(self, listener: Callable[[Any], None], rate_hz: float,
+                            camera: HeadCameraConfig | None = None) -> None:
+        """Registers nothing: the served body publishes no camera images, so a client-side bag has none (logged)."""
+        LOG.warning("the served twin sends no camera images; the client-side bag records none")
+
     def set_state(self, state: dict[str, Any]) -> None:
         """Restores a checkpointed state on the server, then the task's bookkeeping here."""
         self.body.scene_request("set_state", **state)
         self.refresh()
         self.task.set_state(state["task"])
+        self.laid_on_scale = set(state.get("laid_on_scale", ()))
