@@ -360,8 +360,8 @@ def _load_store_v2(store: PerceptualClassStore, folder: Path, classes: dict[str,
     if saved_bank != store.bank_config:
         raise CheckpointError(f"{folder}: classifier config mismatch: saved {saved_bank}, store has "
                               f"{store.bank_config}")
-    saved_class = PerceptualClassConfig(**classes["class_config"])
-    if saved_class != store.class_config:
+    saved_class = PerceptualClassConfig.from_dict(classes["class_config"])
+    if not saved_class.same_rules(store.class_config):
         raise CheckpointError(f"{folder}: perceptual class config mismatch: saved {saved_class}, store has "
                               f"{store.class_config}")
     slots = [np.load(folder / s["file"], allow_pickle=False) for s in classes["slots"]]
@@ -404,7 +404,7 @@ def open_store(folder: Path) -> PerceptualClassStore:
     if manifest is not None:
         classes = manifest["classes"]
         bank_config = ClassifierConfig.from_dict(classes["bank_config"])
-        class_config = PerceptualClassConfig(**classes["class_config"])
+        class_config = PerceptualClassConfig.from_dict(classes["class_config"])
     else:
         import torch
 
@@ -412,7 +412,7 @@ def open_store(folder: Path) -> PerceptualClassStore:
 
         bank_config = ClassifierConfig.from_dict(torch.load(folder / BANK_FILE, weights_only=True)["config"])
         with np.load(folder / POINTS_FILE, allow_pickle=False) as data:
-            class_config = PerceptualClassConfig(**json.loads(str(data["class_config"])))
+            class_config = PerceptualClassConfig.from_dict(json.loads(str(data["class_config"])))
     store = PerceptualClassStore(bank_config, class_config, np.random.default_rng(0))
     load_store(store, folder)
     return store

@@ -8,7 +8,9 @@ backprop, Adam on one flat row per classifier, all classifiers stacked in one ar
 * :class:`PerceptualMLP` is the model's definition and file format (torch); it is used to save and load weights
   and to check the numpy kernel against torch autograd in the tests.
 * :class:`ClassifierBank` holds every classifier's weights in one ``(capacity, n_params)`` float32 array. Row
-  layout per layer: the Keras kernel ``(in, out)`` row-major, then the bias ``(out,)``.
+  layout per layer: the Keras kernel ``(in, out)`` row-major, then the bias ``(out,)``. Its training runs either
+  the compiled kernel (:mod:`architecture.compiled_kernel`, the default) or the numpy kernel of this module
+  (:meth:`ClassifierBank._fit`); both are checked against torch autograd + Adam in the tests.
 
 Numerical choices (see the module docstrings' notes in the report / ``docs/fidelity.md``):
 
@@ -40,6 +42,12 @@ FloatArray = np.ndarray
 
 
 _CHECK = Validator(ClassifierConfigError)
+
+#: The training kernels of :meth:`ClassifierBank.train`: ``compiled`` (:mod:`architecture.compiled_kernel`, one
+#: numba loop per call, about 2.5x faster) and ``numpy`` (:meth:`ClassifierBank._fit`, the kernel whose results
+#: the earlier reproductions hold bit for bit). They agree within float32 rounding, not bit for bit.
+TRAINING_KERNELS: tuple[str, ...] = ("compiled", "numpy")
+DEFAULT_TRAINING_KERNEL = "compiled"
 
 
 @dataclass(frozen=True)
@@ -199,15 +207,21 @@ class ClassifierBank:
     """Weights, Adam state and step counts of many perceptual classifiers in stacked float32 arrays.
 
     Slots are allocated one at a time; capacity doubles when full. Creating a bank calls
-    :func:`architecture.runtime.configure_torch` (one thread, denormals flushed, which also speeds up numpy).
+    :func:`architecture.runtime.configure_torch` (one thread, denormals flushed, which also speeds up numpy and
+    the compiled kernel). ``training_kernel`` picks how :meth:`train` computes (:data:`TRAINING_KERNELS`).
     """
 
     FORMAT = "emdb.classifier_bank.v1"
 
-    def __init__(self, config: ClassifierConfig | None = None, initial_capacity: int = 32) -> None:
+    def __init__(self, config: ClassifierConfig | None = None, initial_capacity: int = 32,
+                 training_kernel: str = DEFAULT_TRAINING_KERNEL) -> None:
         runtime.configure_torch()
         _CHECK.integer("initial_capacity", initial_capacity, 1)
+        _CHECK.choice("training_kernel", training_kernel, TRAINING_KERNELS)
         self.config = config if config is not None else ClassifierConfig()
+        self.training_kernel = training_kernel
+        """Which kernel :meth:`train` runs: ``"compiled"`` or ``"numpy"`` (see :data:`TRAINING_KERNELS`)."""
+        self._sizes = np.array(self.config.layer_sizes, dtype=np.int64)
         self._layout = _LayerLayout(self.config.layer_sizes)
         self._n = 0
         self._version = 0
@@ -433,17 +447,45 @@ class ClassifierBank:
         w_neg = n / (2.0 * n_neg) if n_neg else 1.0
         weight = np.where(y > 0.5, np.float32(w_pos), np.float32(w_neg)).astype(np.float32)
         order = np.argsort(rng.random((cfg.epochs, n)), axis=1)
+        self._version += 1
+        if self.training_kernel == "compiled":
+            epochs = self._fit_compiled(slot, x32, np.ascontiguousarray(y), weight, order)
+        else:
+            epochs = self._fit_numpy(slot, x32, y, weight, order)
+        self.train_seconds += time.perf_counter() - started
+        return epochs
+
+    def _fit_compiled(self, slot: int, x32: FloatArray, y: FloatArray, weight: FloatArray,
+                      order: np.ndarray) -> int:
+        """The epochs of :meth:`train` in :func:`architecture.compiled_kernel.fit_epochs` (one call per epoch
+        with ``early_stopping``, so the stopping test stays :meth:`_any_triggers`, else one call in all)."""
+        from architecture.compiled_kernel import fit_epochs  # numba loads on the first compiled training call
+
+        cfg = self.config
+        row, m, v = self._params[slot], self._adam_m[slot], self._adam_v[slot]
+        stops = range(1, cfg.epochs + 1) if cfg.early_stopping else range(cfg.epochs, cfg.epochs + 1)
+        start = 0
+        for stop in stops:
+            step = fit_epochs(row, m, v, int(self._steps[slot]), x32, y, weight, order, start, stop,
+                              cfg.batch_size, self._sizes, cfg.learning_rate, cfg.beta1, cfg.beta2, cfg.eps)
+            self._steps[slot] = step
+            start = stop
+            if cfg.early_stopping and not self._any_triggers(slot, x32, y):
+                break
+        return start
+
+    def _fit_numpy(self, slot: int, x32: FloatArray, y: FloatArray, weight: FloatArray, order: np.ndarray) -> int:
+        """The epochs of :meth:`train` with the numpy kernel :meth:`_fit` (the pre-compiled-kernel results)."""
+        cfg = self.config
+        n = y.shape[0]
         x_all, y_all, w_all = x32[order], y[order][..., None], weight[order][..., None]  # (E, N, ...)
         batch = cfg.batch_size
         position = np.arange(n)
         batch_start = (position // batch) * batch
         batch_len = np.minimum(batch_start + batch, n) - batch_start
         c_all = w_all / batch_len.astype(np.float32)[None, :, None]  # weight / size of the sample's batch
-        self._version += 1
         with np.errstate(over="ignore"):
-            epochs = self._fit(slot, x_all, y_all, c_all, x32, y)
-        self.train_seconds += time.perf_counter() - started
-        return epochs
+            return self._fit(slot, x_all, y_all, c_all, x32, y)
 
     def _fit(self, slot: int, x_all: FloatArray, y_all: FloatArray, c_all: FloatArray, x32: FloatArray,
              y: FloatArray) -> int:

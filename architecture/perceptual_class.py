@@ -26,12 +26,14 @@ from typing import Any
 
 import numpy as np
 
-from architecture.classifier import ClassifierBank, ClassifierConfig
+from architecture.classifier import DEFAULT_TRAINING_KERNEL, TRAINING_KERNELS, ClassifierBank, ClassifierConfig
 from architecture.errors import ArchitectureError, ClassifierConfigError
 from architecture.validation import Validator
 
 BANK_FILE = "classifiers.pt"
 POINTS_FILE = "points.npz"
+#: ``training_kernel`` of a saved config that predates the field: those runs trained with the numpy kernel.
+KERNEL_OF_OLD_CONFIGS = "numpy"
 
 
 class ClassCapacityError(ArchitectureError, RuntimeError):
@@ -47,16 +49,22 @@ class PerceptualClassConfig:
         train_margin: train when ``|c - (2 * sigmoid - 1)| > train_margin`` (c = +1 point, -1 anti-point).
         clamp_below: sigmoid outputs below this are reported as probability 0.
         containment_threshold: minimum container probability of every contained positive point.
+        training_kernel: how the classifiers train: ``"compiled"`` (the default, numba) or ``"numpy"`` (the
+            kernel whose results the reproductions before the compiled kernel hold bit for bit); the two agree
+            within float32 rounding (``docs/fidelity.md``). It is how training is computed, not stored state: a
+            memory trained with either loads into a store with either.
     """
 
     capacity: int = 15000
     train_margin: float = 0.4
     clamp_below: float = 0.01
     containment_threshold: float = 0.9
+    training_kernel: str = DEFAULT_TRAINING_KERNEL
 
     def __post_init__(self) -> None:
         check = Validator(ClassifierConfigError)
         check.integer("capacity", self.capacity, 1)
+        check.choice("training_kernel", self.training_kernel, TRAINING_KERNELS)
         for name, low, high in (("train_margin", 0.0, 2.0), ("clamp_below", 0.0, 1.0),
                                 ("containment_threshold", 0.0, 1.0)):
             check.number(name, getattr(self, name), low, high)
@@ -64,6 +72,18 @@ class PerceptualClassConfig:
             raise ClassifierConfigError(
                 f"containment_threshold={self.containment_threshold!r}: must be > 0 (else an empty-rule class "
                 "with probability 0 would contain everything)")
+
+    @classmethod
+    def from_dict(cls, values: dict[str, Any]) -> PerceptualClassConfig:
+        """A config from a saved ``dataclasses.asdict`` dict; one saved before ``training_kernel`` existed gets
+        ``"numpy"``, the kernel it was trained with, so resuming such a run stays exact."""
+        fields = dict(values)
+        fields.setdefault("training_kernel", KERNEL_OF_OLD_CONFIGS)
+        return cls(**fields)
+
+    def same_rules(self, other: PerceptualClassConfig) -> bool:
+        """Whether ``other`` has the same rules (every field but ``training_kernel``): what stored classes need."""
+        return dataclasses.replace(other, training_kernel=self.training_kernel) == self
 
 
 class _PointBuffer:
@@ -123,7 +143,7 @@ class PerceptualClassStore:
         self.class_config = class_config
         self._rng = rng
         self._dim = bank_config.layer_sizes[0]
-        self._bank = ClassifierBank(bank_config)
+        self._bank = ClassifierBank(bank_config, training_kernel=class_config.training_kernel)
         self._buffers: list[_PointBuffer] = []
         self._has_points = np.zeros(32, dtype=bool)
         self._has_antipoints = np.zeros(32, dtype=bool)
@@ -299,8 +319,8 @@ class PerceptualClassStore:
         self._load_classes(state)
 
     def _check_class_config(self, state: dict[str, Any]) -> None:
-        saved = PerceptualClassConfig(**state["class_config"])
-        if saved != self.class_config:
+        saved = PerceptualClassConfig.from_dict(state["class_config"])
+        if not saved.same_rules(self.class_config):
             raise ValueError(f"perceptual class config mismatch: saved {saved}, store has {self.class_config}")
 
     def _load_classes(self, state: dict[str, Any]) -> None:

@@ -134,7 +134,7 @@ class RunConfig:
             trials=int(data["trials"]), max_iterations=data.get("max_iterations"), out_dir="",
             world=data.get("world", "discrete"), world_config=data.get("world_config", {}),
             classifier=ClassifierConfig.from_dict(data["classifier"]),
-            perceptual_class=PerceptualClassConfig(**data["perceptual_class"]),
+            perceptual_class=PerceptualClassConfig.from_dict(data["perceptual_class"]),
             checkpoint_every_trials=int(data.get("checkpoint_every_trials", 1)),
             memory_from=data.get("memory_from", ""), checkpoint_fsync=bool(data.get("checkpoint_fsync", False)),
             restart_curriculum=bool(data.get("restart_curriculum", False)),

@@ -1,5 +1,8 @@
 """Process-wide numeric setup, the one place it is defined: one thread per process, denormals flushed.
 
+The thread variables cover numpy's and scipy's OpenBLAS (scipy's is the BLAS that the compiled training kernel
+calls), OpenMP, MKL, numexpr and numba (whose kernel is serial anyway: no ``parallel=True``).
+
 Nothing here runs at import. The ``emdb`` CLI calls :func:`configure_process` first thing in ``main`` (before
 numpy or torch are imported) and every worker process it starts inherits those variables and calls it again;
 library users who want the same speed call it at the top of their script. :func:`configure_torch` applies the
@@ -14,7 +17,7 @@ import sys
 from typing import Final
 
 THREAD_VARIABLES: Final[tuple[str, ...]] = ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS",
-                                            "NUMEXPR_NUM_THREADS")
+                                            "NUMEXPR_NUM_THREADS", "NUMBA_NUM_THREADS")
 
 
 def configure_process() -> None:

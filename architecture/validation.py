@@ -92,6 +92,15 @@ class Validator:
         if not isinstance(value, bool):
             raise self.error(f"{name}={value!r}: expected true or false, got {type(value).__name__}")
 
+    def choice(self, name: str, value: object, allowed: tuple[str, ...]) -> None:
+        """Checks that ``value`` is one of the strings ``allowed``.
+
+        Raises:
+            error: the value is not one of them.
+        """
+        if not isinstance(value, str) or value not in allowed:
+            raise self.error(f"{name}={value!r}: expected one of {', '.join(repr(a) for a in allowed)}")
+
     def pair(self, name: str, value: object, low: float | None = None, high: float | None = None) -> None:
         """Checks that ``value`` is a ``(low, high)`` tuple of finite numbers with ``low <= high`` inside the bounds.
 

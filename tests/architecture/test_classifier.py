@@ -121,10 +121,11 @@ def test_one_training_step_matches_torch_autograd_and_adam() -> None:
     np.testing.assert_allclose(m_ours, m_torch, atol=1e-7)
 
 
-def test_full_training_call_matches_torch_on_identical_batches() -> None:
+@pytest.mark.parametrize("kernel", ["compiled", "numpy"])
+def test_full_training_call_matches_torch_on_identical_batches(kernel: str) -> None:
     """Replays ``train``'s own shuffles in torch: 3 epochs of a 130-point window (batches 50, 50, 30)."""
     cfg = ClassifierConfig(epochs=3)
-    bank = ClassifierBank(cfg)
+    bank = ClassifierBank(cfg, training_kernel=kernel)
     rng = np.random.default_rng(3)
     slot = bank.allocate(rng)
     model, optimizer = _torch_model_and_optimizer(bank, slot)
@@ -164,9 +165,10 @@ def test_training_learns_a_box_and_class_absent_weight() -> None:
     assert bank.prob(only_pos, x_test).mean() > 0.9
 
 
-def test_early_stopping_stops_once_no_sample_triggers() -> None:
+@pytest.mark.parametrize("kernel", ["compiled", "numpy"])
+def test_early_stopping_stops_once_no_sample_triggers(kernel: str) -> None:
     rng = np.random.default_rng(5)
-    bank = ClassifierBank(ClassifierConfig(early_stopping=True))
+    bank = ClassifierBank(ClassifierConfig(early_stopping=True), training_kernel=kernel)
     slot = bank.allocate(rng)
     x = rng.random((400, 10))
     x = x[np.abs(x[:, 0] - 0.5) > 0.15][:200]  # a separable half-space with a gap at the boundary

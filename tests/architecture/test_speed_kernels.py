@@ -1,5 +1,6 @@
-"""The fast paths give the same bits as the plain ones: the fused training loop against one ``train_step`` per
-mini-batch, and the cached ``probs`` against a fresh evaluation after every kind of change."""
+"""The fast paths give the same bits as the plain ones: the numpy kernel's fused training loop against one
+``train_step`` per mini-batch, and the cached ``probs`` against a fresh evaluation after every kind of change.
+(The compiled kernel is checked within float32 tolerance in ``test_compiled_kernel.py``.)"""
 
 from __future__ import annotations
 
@@ -18,8 +19,9 @@ def _box(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 @pytest.mark.parametrize("n", [1, 37, 130, 400])
 def test_fused_training_equals_one_train_step_per_batch_bitwise(n: int) -> None:
+    """The numpy kernel's fused loop (``training_kernel="numpy"``) gives the bits of one step per batch."""
     cfg = ClassifierConfig(epochs=4)
-    fused, plain = ClassifierBank(cfg), ClassifierBank(cfg)
+    fused, plain = ClassifierBank(cfg, training_kernel="numpy"), ClassifierBank(cfg, training_kernel="numpy")
     rng = np.random.default_rng(n)
     data_rng = np.random.default_rng(100 + n)
     state = rng.bit_generator.state

@@ -394,7 +394,7 @@ def check_run_folders(runs: Sequence[StudyRun]) -> None:
         saved = json.loads(path.read_text())
         try:
             found = {"architecture": ConditionConfig.from_dict(saved["architecture"]).to_dict(),
-                     "perceptual_class": dataclasses.asdict(PerceptualClassConfig(**saved["perceptual_class"])),
+                     "perceptual_class": dataclasses.asdict(PerceptualClassConfig.from_dict(saved["perceptual_class"])),
                      "seed": int(saved["seed"]), "world": saved.get("world", "discrete")}
         except (KeyError, TypeError, ArchitectureError) as error:
             raise StudyError(f"{run.run_dir}: unreadable {CONFIG_FILE} ({error})") from None
