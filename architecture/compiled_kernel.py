@@ -97,16 +97,21 @@ def _forward_backward(params: np.ndarray, grad: np.ndarray, sizes: np.ndarray, o
 
 @_jit
 def _adam(params: np.ndarray, m: np.ndarray, v: np.ndarray, grad: np.ndarray, one_minus_beta1: np.float32,
-          beta2: np.float32, one_minus_beta2: np.float32, bias_correction2_sqrt: np.float32, eps: np.float32,
-          step_size: np.float32) -> None:
-    """One ``torch.optim.Adam`` update of a flat row (the numpy kernel's operations, fused per element)."""
+          beta2: np.float32, one_minus_beta2: np.float32, inverse_bias_correction2_sqrt: np.float32,
+          eps: np.float32, step_size: np.float32) -> None:
+    """One ``torch.optim.Adam`` update of a flat row, fused per element.
+
+    ``p -= step_size * m / (sqrt(v) / sqrt(1 - beta2^t) + eps)`` with the division by the bias correction as a
+    multiplication by its inverse: one square root and one division per parameter (their throughput bounds this
+    loop), where torch and the numpy kernel divide twice; the results differ by float32 rounding only.
+    """
     for i in range(params.shape[0]):
         g = grad[i]
         mi = m[i] + (g - m[i]) * one_minus_beta1
         vi = v[i] * beta2 + (g * g) * one_minus_beta2
         m[i] = mi
         v[i] = vi
-        params[i] -= (mi / (np.sqrt(vi) / bias_correction2_sqrt + eps)) * step_size
+        params[i] -= (mi / (np.sqrt(vi) * inverse_bias_correction2_sqrt + eps)) * step_size
 
 
 @_jit
@@ -161,10 +166,10 @@ def fit_epochs(params: np.ndarray, m: np.ndarray, v: np.ndarray, step: int, x: n
                 cb[i] = weight[row] / size32
             _forward_backward(params, grad, sizes, offsets, xb, yb, cb, act, delta, act_offsets)
             step += 1
-            bias_correction2_sqrt = np.float32(np.sqrt(1.0 - beta2 ** step))
+            inverse_bias_correction2_sqrt = np.float32(1.0 / np.sqrt(1.0 - beta2 ** step))
             step_size = np.float32(learning_rate / (1.0 - beta1 ** step))
-            _adam(params, m, v, grad, one_minus_beta1, beta2_32, one_minus_beta2, bias_correction2_sqrt, eps32,
-                  step_size)
+            _adam(params, m, v, grad, one_minus_beta1, beta2_32, one_minus_beta2, inverse_bias_correction2_sqrt,
+                  eps32, step_size)
     return step
 
 

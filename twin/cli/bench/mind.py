@@ -90,15 +90,20 @@ def bench_eval_one_point(n_classes: int = 40, repeats: int = 2000, seed: int = 0
                  repeats, 100, 1.0)
 
 
-def bench_train_call(n_points: int = 400, repeats: int = 7, seed: int = 0) -> Timing:
-    """One full training call (``epochs`` epochs, batch 50) on ``n_points``, warm-started after 3 warm-ups."""
+def bench_train_call(n_points: int = 400, repeats: int = 25, seed: int = 0, kernel: str = "compiled") -> Timing:
+    """One full training call (``epochs`` epochs, batch 50) on ``n_points``, warm-started after 3 warm-ups.
+
+    ``kernel`` is the bank's training kernel; the budget applies to the default (compiled) one, the numpy kernel
+    is timed for comparison.
+    """
     rng = np.random.default_rng(seed)
-    store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(), rng)
+    store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(training_kernel=kernel), rng)
     cid = store.create()
     points, labels = _box_stream(rng, n_points)
     bank = store.bank
-    return _time(f"training call, {n_points} points, {bank.config.epochs} epochs",
-                 lambda: bank.train(cid, points, labels, rng), repeats, 3, TRAIN_CALL_BUDGET_MS)
+    return _time(f"training call, {n_points} points, {bank.config.epochs} epochs, {kernel} kernel",
+                 lambda: bank.train(cid, points, labels, rng), repeats, 3,
+                 TRAIN_CALL_BUDGET_MS if kernel == "compiled" else None)
 
 
 def bench_containment(n_points: int = 4096, repeats: int = 50, seed: int = 0) -> Timing:
