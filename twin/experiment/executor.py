@@ -5,10 +5,14 @@ picklable top-level function that writes that folder (starting or resuming the r
 through the backend: whoever planned the runs reads the run folders afterwards, so both backends produce the
 same files (the runs are deterministic given their seed).
 
-* ``local``: every run is its own ``spawn`` child process (at most ``jobs`` at a time), which calls
-  :func:`architecture.runtime.configure_process` first. A child that dies without finishing (killed, out of
-  memory) loses only its own run, which is started again (it resumes from its last checkpoint) up to
-  ``retries`` times. Ctrl-C asks every running child to checkpoint and stop (SIGINT) and starts nothing new.
+* ``local``: at most ``jobs`` ``spawn`` worker processes, each calling
+  :func:`architecture.runtime.configure_process` once and then running one run at a time, as many as it is
+  sent (a process start with its imports and the compiled kernel's cache load costs about 2.3 s, paid once
+  per worker instead of once per run). A run does not depend on what ran before it in the process (the runner
+  builds everything from the seed; checked: the same files as one process per run). A worker that dies
+  without finishing (killed, out of memory) loses only its current run, which is started again in a new worker
+  (it resumes from its last checkpoint) up to ``retries`` times. Ctrl-C asks every running run to checkpoint
+  and stop (SIGINT) and starts nothing new.
 * ``ray``: every run is one Ray task (``num_cpus=1``) with ``max_retries=retries``, so Ray restarts a run whose
   worker died. ``ray_address="local"`` starts a private Ray instance on this machine (dashboard off, bound to
   the loopback interface, ``jobs`` CPUs); any other address joins that cluster (the run folders must then lie on
@@ -42,8 +46,6 @@ from twin.experiment.run_folder import is_done
 LOG = logging.getLogger("emdb.executor")
 #: ``ray_address`` value that starts a private local Ray instance.
 LOCAL_RAY = "local"
-#: Exit code of a local child whose run raised (the run failed; it is not retried).
-RUN_RAISED_EXIT = 3
 
 
 class RunTask(Protocol):
@@ -156,81 +158,114 @@ def run_tasks(specs: Sequence[Task], function: Callable[[Task], object], config:
 
 
 # ---------------------------------------------------------------------------------------------- local backend
-def _child(function: Callable[[Any], object], spec: Any, connection: Connection) -> None:
-    """Body of a local child: one thread, Ctrl-C left to the run's own handler, the error text sent back."""
+def _worker(function: Callable[[Any], object], connection: Connection) -> None:
+    """Body of a local worker: one thread, Ctrl-C left to the run's own handler; runs the specs it is sent.
+
+    For each spec it receives it runs ``function(spec)`` and answers None (finished) or the error text (the run
+    raised); None instead of a spec, or a closed pipe, ends it.
+    """
     configure_process()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run installs its checkpointing handler while it runs
-    try:
-        function(spec)
-    except BaseException as error:  # noqa: BLE001 - every failure goes back to the parent as text
-        connection.send(f"{type(error).__name__}: {error}\n{traceback.format_exc(limit=3)}".strip())
-        connection.close()
-        os._exit(RUN_RAISED_EXIT)
+    while True:
+        try:
+            spec = connection.recv()
+        except EOFError:
+            break
+        if spec is None:
+            break
+        try:
+            function(spec)
+        except BaseException as error:  # noqa: BLE001 - every failure goes back to the parent as text
+            connection.send(f"{type(error).__name__}: {error}\n{traceback.format_exc(limit=3)}".strip())
+        else:
+            connection.send(None)
     connection.close()
 
 
 @dataclass
-class _Running:
-    spec: Any
+class _Worker:
     process: BaseProcess
-    receiver: Connection
-    attempt: int
+    connection: Connection
+    spec: Any = None
+    attempt: int = 0
+
+    @property
+    def busy(self) -> bool:
+        return self.spec is not None
 
 
-def _start(context: Any, function: Callable[[Any], object], spec: Any, attempt: int) -> _Running:
-    receiver, sender = context.Pipe(duplex=False)
-    process = context.Process(target=_child, args=(function, spec, sender), daemon=False,
-                              name=f"emdb-run-{spec.run_dir.name}")
+def _start_worker(context: Any, function: Callable[[Any], object], index: int) -> _Worker:
+    parent_end, child_end = context.Pipe(duplex=True)
+    process = context.Process(target=_worker, args=(function, child_end), daemon=False, name=f"emdb-worker-{index}")
     process.start()
-    sender.close()
-    return _Running(spec, process, receiver, attempt)
+    child_end.close()
+    return _Worker(process, parent_end)
 
 
-def _error_text(running: _Running) -> str:
-    if running.receiver.poll():
+def _answer(worker: _Worker) -> tuple[bool, str | None]:
+    """(answered, error text) of a busy worker: (True, None) finished, (True, text) raised, (False, None) no answer
+    yet; a worker that died raises :class:`EOFError`."""
+    if worker.connection.poll():
+        answer = worker.connection.recv()  # EOFError when the worker died
+        return True, None if answer is None else str(answer)
+    if not worker.process.is_alive():
+        raise EOFError
+    return False, None
+
+
+def _stop_workers(workers: Sequence[_Worker]) -> None:
+    for worker in workers:
         try:
-            return str(running.receiver.recv())
-        except EOFError:
+            worker.connection.send(None)
+        except (BrokenPipeError, OSError):
             pass
-    return f"worker exited with code {running.process.exitcode}"
+    for worker in workers:
+        worker.process.join()
+        worker.connection.close()
 
 
 def _run_local(todo: Sequence[Task], function: Callable[[Task], object], config: ExecutorConfig,
                reporter: _Reporter) -> list[tuple[Task, str]]:
     context = multiprocessing.get_context("spawn")
     queue: list[tuple[Task, int]] = [(spec, 0) for spec in todo]
-    running: list[_Running] = []
+    workers: list[_Worker] = []
     failures: list[tuple[Task, str]] = []
-    stopping = False
+    started = 0
     last = 0.0
     try:
-        while queue or running:
-            while queue and not stopping and len(running) < config.worker_count:
-                spec, attempt = queue.pop(0)
-                running.append(_start(context, function, spec, attempt))
-            for item in list(running):
-                if item.process.is_alive():
+        while queue or any(worker.busy for worker in workers):
+            for worker in workers:
+                if queue and not worker.busy:
+                    worker.spec, worker.attempt = queue.pop(0)
+                    worker.connection.send(worker.spec)
+            while queue and len(workers) < config.worker_count:
+                workers.append(_start_worker(context, function, started))
+                started += 1
+                worker = workers[-1]
+                worker.spec, worker.attempt = queue.pop(0)
+                worker.connection.send(worker.spec)
+            for worker in [w for w in workers if w.busy]:
+                try:
+                    answered, error = _answer(worker)
+                except EOFError:  # the worker died with its run: a new worker takes the retry
+                    worker.process.join()
+                    worker.connection.close()
+                    workers.remove(worker)
+                    code = worker.process.exitcode
+                    if worker.attempt < config.retries:
+                        LOG.warning("%s: worker died (exit code %s); starting the run again (retry %d of %d)",
+                                    worker.spec.run_dir.name, code, worker.attempt + 1, config.retries)
+                        queue.insert(0, (worker.spec, worker.attempt + 1))
+                    else:
+                        failures.append((worker.spec, f"worker died {worker.attempt + 1} times (last exit code "
+                                                      f"{code})"))
+                        reporter.runs_done += 1
                     continue
-                item.process.join()
-                running.remove(item)
-                code = item.process.exitcode
-                if code == 0:
+                if answered:
+                    if error is not None:
+                        failures.append((worker.spec, error))
                     reporter.runs_done += 1
-                elif code == RUN_RAISED_EXIT:
-                    failures.append((item.spec, _error_text(item)))
-                    reporter.runs_done += 1
-                elif stopping:
-                    pass
-                elif item.attempt < config.retries:
-                    LOG.warning("%s: worker died (exit code %s); starting the run again (retry %d of %d)",
-                                item.spec.run_dir.name, code, item.attempt + 1, config.retries)
-                    queue.insert(0, (item.spec, item.attempt + 1))
-                else:
-                    failures.append((item.spec, f"worker died {item.attempt + 1} times (last exit code {code})"))
-                    reporter.runs_done += 1
-                item.receiver.close()
-            if stopping and not running:
-                break
+                    worker.spec = None
             now = time.monotonic()
             if now - last >= config.poll_s:
                 reporter.refresh()
@@ -238,12 +273,13 @@ def _run_local(todo: Sequence[Task], function: Callable[[Task], object], config:
             time.sleep(min(0.05, config.poll_s))
     except KeyboardInterrupt:
         LOG.warning("interrupted: the runs are writing their checkpoints ...")
-        for item in running:
-            if item.process.is_alive() and item.process.pid is not None:
-                os.kill(item.process.pid, signal.SIGINT)
-        for item in running:
-            item.process.join()
-            item.receiver.close()
+        for worker in workers:
+            if worker.busy and worker.process.is_alive() and worker.process.pid is not None:
+                os.kill(worker.process.pid, signal.SIGINT)
+        for worker in workers:
+            while worker.busy and worker.process.is_alive() and not worker.connection.poll(0.05):
+                pass
+    _stop_workers(workers)
     return failures
 
 

@@ -72,3 +72,17 @@ def test_ray_retries_a_run_whose_worker_died(tmp_path: Path, local_ray: object) 
     assert "this run always fails" in failures[0][1]
     assert attempts(tmp_path / "dies-once") == 2 and (tmp_path / "dies-once" / "DONE").is_file()
     assert attempts(tmp_path / "raises") == 1
+
+
+def test_runs_sharing_a_worker_write_the_files_of_runs_in_their_own_worker(tmp_path: Path) -> None:
+    """Three short runs one after another in one worker process, and each in a worker of its own."""
+    from twin.experiment.reproduce import RunSpec, execute_run
+
+    folders = {"shared": 1, "own": 3}
+    for name, jobs in folders.items():
+        specs = [RunSpec(condition, seed, 25, tmp_path / name / f"{condition}_seed{seed}")
+                 for condition, seed in (("full", 0), ("baseline", 1), ("full", 2))]
+        assert run_tasks(specs, execute_run, ExecutorConfig(jobs=jobs, poll_s=0.05)) == []
+    for run in sorted(p.name for p in (tmp_path / "own").iterdir()):
+        for file in ("trials.csv", "iterations.csv"):
+            assert filecmp.cmp(tmp_path / "shared" / run / file, tmp_path / "own" / run / file, shallow=False)
