@@ -58,11 +58,14 @@ class LongTermMemory:
 
     def of_type(self, kind: type[N]) -> list[N]:
         """All nodes that are instances of ``kind``, in creation order (a new list; cached until a node is added)."""
+        return list(self._instances(kind))  # type: ignore[arg-type]
+
+    def _instances(self, kind: type[Node]) -> list[Node]:
         cached = self._by_kind.get(kind)
         if cached is None:
             cached = [node for node in self.nodes.values() if isinstance(node, kind)]
             self._by_kind[kind] = cached
-        return list(cached)  # type: ignore[arg-type]
+        return cached
 
     def __contains__(self, name: object) -> bool:
         return name in self.nodes
@@ -71,8 +74,8 @@ class LongTermMemory:
         return iter(self.nodes.values())
 
     def count(self, kind: type[Node]) -> int:
-        """Number of nodes of ``kind``."""
-        return sum(isinstance(node, kind) for node in self.nodes.values())
+        """Number of nodes of ``kind`` (from the same cache as :meth:`of_type`)."""
+        return len(self._instances(kind))
 
     # ------------------------------------------------------------------ links
     def link(self, target: str, source: str, origin: str) -> None:

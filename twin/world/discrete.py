@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -35,6 +35,11 @@ class Fruit:
     distance_m: float
     angle_rad: float
     size_m: float
+
+    def to_dict(self) -> dict[str, float]:
+        """The fields as a dict (what ``dataclasses.asdict`` gives, without its recursive copy: a checkpoint
+        writes every fruit)."""
+        return {"distance_m": self.distance_m, "angle_rad": self.angle_rad, "size_m": self.size_m}
 
 
 @dataclass(frozen=True)
@@ -299,7 +304,7 @@ class DiscreteEventWorld(TaskWorld):
     def get_state(self) -> dict[str, Any]:
         """Returns the full world state (fruits, hands, scale, button, task bookkeeping) as plain values."""
         return {
-            "fruits": [asdict(f) for f in self.fruits],
+            "fruits": [f.to_dict() for f in self.fruits],
             "held": self.held,
             "left_hand": self.left_hand,
             "right_hand": self.right_hand,
