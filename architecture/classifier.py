@@ -47,7 +47,7 @@ _CHECK = Validator(ClassifierConfigError)
 #: numba loop per call, about 2.5x faster) and ``numpy`` (:meth:`ClassifierBank._fit`, the kernel whose results
 #: the earlier reproductions hold bit for bit). They agree within float32 rounding, not bit for bit.
 TRAINING_KERNELS: tuple[str, ...] = ("compiled", "numpy")
-DEFAULT_TRAINING_KERNEL = "compiled"
+DEFAULT_TRAINING_KERNEL = "numpy"
 
 
 @dataclass(frozen=True)

@@ -49,8 +49,8 @@ class PerceptualClassConfig:
         train_margin: train when ``|c - (2 * sigmoid - 1)| > train_margin`` (c = +1 point, -1 anti-point).
         clamp_below: sigmoid outputs below this are reported as probability 0.
         containment_threshold: minimum container probability of every contained positive point.
-        training_kernel: how the classifiers train: ``"compiled"`` (the default, numba) or ``"numpy"`` (the
-            kernel whose results the reproductions before the compiled kernel hold bit for bit); the two agree
+        training_kernel: how the classifiers train: ``"numpy"`` (the default: the kernel whose results every
+            reproduction and study in the repository holds bit for bit) or ``"compiled"`` (numba, ~2.6x faster); the two agree
             within float32 rounding (``docs/fidelity.md``). It is how training is computed, not stored state: a
             memory trained with either loads into a store with either.
     """

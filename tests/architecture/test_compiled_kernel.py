@@ -136,17 +136,17 @@ def test_compiled_kernel_is_deterministic_and_early_stopping_matches_numpy() -> 
 
 
 def test_training_kernel_is_a_validated_class_config_field() -> None:
-    assert PerceptualClassConfig().training_kernel == "compiled"
+    assert PerceptualClassConfig().training_kernel == "numpy"  # the default keeps the published results' bits
     with pytest.raises(ClassifierConfigError) as error:
         PerceptualClassConfig(training_kernel="fortran")
     assert str(error.value) == "training_kernel='fortran': expected one of 'compiled', 'numpy'"
     with pytest.raises(ClassifierConfigError, match="training_kernel"):
         ClassifierBank(training_kernel="gpu")
     assert PerceptualClassConfig.from_dict({"capacity": 10}).training_kernel == "numpy"  # saved before the field
-    store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(training_kernel="numpy"),
+    store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(training_kernel="compiled"),
                                  np.random.default_rng(0))
-    assert store.bank.training_kernel == "numpy"
-    assert PerceptualClassConfig().same_rules(PerceptualClassConfig(training_kernel="numpy"))
+    assert store.bank.training_kernel == "compiled"
+    assert PerceptualClassConfig().same_rules(PerceptualClassConfig(training_kernel="compiled"))
     assert not PerceptualClassConfig().same_rules(PerceptualClassConfig(capacity=5))
 
 
