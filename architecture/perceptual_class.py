@@ -51,8 +51,8 @@ class PerceptualClassConfig:
         containment_threshold: minimum container probability of every contained positive point.
         training_kernel: how the classifiers train: ``"numpy"`` (the default: the kernel whose results every
             reproduction and study in the repository holds bit for bit) or ``"compiled"`` (numba, ~2.6x faster);
-            the two agree within float32 rounding (``docs/fidelity.md``). It is how training is computed, not stored state: a
-            memory trained with either loads into a store with either.
+            the two agree within float32 rounding (``docs/fidelity.md``). It is how training is computed, not
+            stored state: a memory trained with either loads into a store with either.
     """
 
     capacity: int = 15000

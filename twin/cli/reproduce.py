@@ -72,7 +72,8 @@ def register(subparsers: Any) -> None:
                         help="conditions to run (default: all three)")
     parser.add_argument("--training-kernel", choices=TRAINING_KERNELS, default=defaults.training_kernel,
                         help="the classifiers' training kernel: numpy (default; the documented reproductions' "
-                             "files byte for byte) or compiled (numba, about half the CPU time, other float32 rounding)")
+                             "files byte for byte) or compiled (numba, about half the CPU time, other float32 "
+                             "rounding)")
     parser.add_argument("--smoothing", type=int, default=defaults.analysis.smoothing_window_trials,
                         help="Fig. 4 centred moving-average window in trials (default: %(default)s)")
     parser.add_argument("--no-show", dest="show", action="store_false",
