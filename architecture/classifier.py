@@ -9,8 +9,8 @@ backprop, Adam on one flat row per classifier, all classifiers stacked in one ar
   and to check the numpy kernel against torch autograd in the tests.
 * :class:`ClassifierBank` holds every classifier's weights in one ``(capacity, n_params)`` float32 array. Row
   layout per layer: the Keras kernel ``(in, out)`` row-major, then the bias ``(out,)``. Its training runs either
-  the compiled kernel (:mod:`architecture.compiled_kernel`, the default) or the numpy kernel of this module
-  (:meth:`ClassifierBank._fit`); both are checked against torch autograd + Adam in the tests.
+  the numpy kernel of this module (:meth:`ClassifierBank._fit`, the default) or the compiled kernel
+  (:mod:`architecture.compiled_kernel`); both are checked against torch autograd + Adam in the tests.
 
 Numerical choices (see the module docstrings' notes in the report / ``docs/fidelity.md``):
 

@@ -202,6 +202,12 @@ def _start_worker(context: Any, function: Callable[[Any], object], index: int) -
     return _Worker(process, parent_end)
 
 
+def _send_next(worker: _Worker, queue: list[tuple[Any, int]]) -> None:
+    """Sends the first queued (spec, attempt) to an idle worker."""
+    worker.spec, worker.attempt = queue.pop(0)
+    worker.connection.send(worker.spec)
+
+
 def _answer(worker: _Worker) -> tuple[bool, str | None]:
     """(answered, error text) of a busy worker: (True, None) finished, (True, text) raised, (False, None) no answer
     yet; a worker that died raises :class:`EOFError`."""
@@ -236,14 +242,11 @@ def _run_local(todo: Sequence[Task], function: Callable[[Task], object], config:
         while queue or any(worker.busy for worker in workers):
             for worker in workers:
                 if queue and not worker.busy:
-                    worker.spec, worker.attempt = queue.pop(0)
-                    worker.connection.send(worker.spec)
+                    _send_next(worker, queue)
             while queue and len(workers) < config.worker_count:
                 workers.append(_start_worker(context, function, started))
                 started += 1
-                worker = workers[-1]
-                worker.spec, worker.attempt = queue.pop(0)
-                worker.connection.send(worker.spec)
+                _send_next(workers[-1], queue)
             for worker in [w for w in workers if w.busy]:
                 try:
                     answered, error = _answer(worker)

@@ -18,7 +18,7 @@ from typing import TYPE_CHECKING
 
 from architecture.classifier import DEFAULT_TRAINING_KERNEL, TRAINING_KERNELS
 from architecture.perceptual_class import PerceptualClassConfig
-from twin.errors import ConfigError, TwinError, check_int
+from twin.errors import CHECKS, ConfigError, TwinError, check_int
 from twin.experiment.executor import ExecutorConfig, pending, run_tasks
 from twin.experiment.report import CONDITION_ORDER, AnalysisConfig
 from twin.experiment.run_folder import is_done, load_run, run_folder_name
@@ -65,8 +65,8 @@ class ReproduceConfig:
         world: world kind for every run.
         ray_address: None = local worker processes; ``"local"`` = a local Ray instance; else a Ray cluster.
         analysis: analysis choices and the issue's thresholds.
-        training_kernel: ``compiled`` (the default) or ``numpy``, the kernel of the reproductions before the
-            compiled one (their files are reproduced byte for byte with it).
+        training_kernel: ``numpy`` (the default; the documented reproductions' files byte for byte) or
+            ``compiled`` (numba, other float32 rounding).
     """
 
     out_dir: Path = Path("runs/reproduction")
@@ -80,9 +80,7 @@ class ReproduceConfig:
     training_kernel: str = DEFAULT_TRAINING_KERNEL
 
     def __post_init__(self) -> None:
-        if self.training_kernel not in TRAINING_KERNELS:
-            raise ConfigError(f"reproduce.training_kernel={self.training_kernel!r}: expected one of "
-                              f"{', '.join(repr(k) for k in TRAINING_KERNELS)}")
+        CHECKS.choice("reproduce.training_kernel", self.training_kernel, TRAINING_KERNELS)
         for name in ("seeds", "trials"):
             check_int(f"reproduce.{name}", getattr(self, name), 1)
         check_int("reproduce.jobs", self.jobs, 1, none_allowed=True)

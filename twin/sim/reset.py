@@ -11,7 +11,15 @@ from dataclasses import dataclass
 import numpy as np
 
 from twin.sim.scene import FruitSpec, fruit_spec
-from twin.world.arrangement import EXTRA_SPOTS, FruitDraw, Spot, centre_spot_xy, draw_collection_fruits, draw_layout
+from twin.world.arrangement import (
+    EXTRA_SPOTS,
+    FruitDraw,
+    LayoutDraw,
+    Spot,
+    centre_spot_xy,
+    draw_collection_fruits,
+    draw_layout,
+)
 from twin.world.config import WorldConfig
 from twin.world.task import Stage
 from twin.world.twin_layout import TwinLayout
@@ -29,21 +37,8 @@ class FruitPlacement:
     xy_m: tuple[float, float]
 
 
-@dataclass(frozen=True)
-class Arrangement:
-    """A full scene layout to apply at reset.
-
-    Attributes:
-        scale_xy_m: scale centre.
-        fruits: fruits in creation order.
-        hold_closest: the robot starts holding the closest fruit.
-        button_light: the light starts on.
-    """
-
-    scale_xy_m: tuple[float, float]
-    fruits: tuple[FruitPlacement, ...]
-    hold_closest: bool
-    button_light: bool
+#: A full scene layout to apply at reset: the drawn layout with every fruit's physical spec.
+Arrangement = LayoutDraw[FruitPlacement]
 
 
 def _placement(fruit: FruitDraw, layout: TwinLayout) -> FruitPlacement:

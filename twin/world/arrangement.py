@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Final, Literal
+from typing import Final, Generic, Literal, TypeVar
 
 import numpy as np
 
@@ -36,9 +36,13 @@ class FruitDraw:
     xy_m: tuple[float, float]
 
 
+FruitT = TypeVar("FruitT")
+
+
 @dataclass(frozen=True)
-class LayoutDraw:
-    """A drawn reset of the twin layout.
+class LayoutDraw(Generic[FruitT]):
+    """A reset of the twin layout: as drawn here (``LayoutDraw[FruitDraw]``) or with the fruits' physical specs
+    (the twin's ``Arrangement``, ``LayoutDraw[FruitPlacement]``).
 
     Attributes:
         scale_xy_m: scale centre.
@@ -48,7 +52,7 @@ class LayoutDraw:
     """
 
     scale_xy_m: tuple[float, float]
-    fruits: tuple[FruitDraw, ...]
+    fruits: tuple[FruitT, ...]
     hold_closest: bool
     button_light: bool
 
@@ -118,7 +122,8 @@ def draw_collection_fruits(rng: np.random.Generator, layout: TwinLayout, count: 
     return fruits
 
 
-def draw_layout(rng: np.random.Generator, reset: ResetConfig, layout: TwinLayout, stage: Stage) -> LayoutDraw:
+def draw_layout(rng: np.random.Generator, reset: ResetConfig, layout: TwinLayout,
+                stage: Stage) -> LayoutDraw[FruitDraw]:
     """Draws a reset of the twin layout (see the module docstring for the draw order)."""
     sign = 1.0 if rng.uniform() < 0.5 else -1.0
     scale_xy = (float(rng.uniform(*layout.scale_x_m)), sign * float(rng.uniform(*layout.scale_lateral_m)))

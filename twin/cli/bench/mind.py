@@ -93,8 +93,8 @@ def bench_eval_one_point(n_classes: int = 40, repeats: int = 2000, seed: int = 0
 def bench_train_call(n_points: int = 400, repeats: int = 25, seed: int = 0, kernel: str = "compiled") -> Timing:
     """One full training call (``epochs`` epochs, batch 50) on ``n_points``, warm-started after 3 warm-ups.
 
-    ``kernel`` is the bank's training kernel; the budget applies to the default (compiled) one, the numpy kernel
-    is timed for comparison.
+    ``kernel`` is the bank's training kernel; the budget applies to the compiled one, the numpy kernel (the
+    default) is timed for comparison.
     """
     rng = np.random.default_rng(seed)
     store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(training_kernel=kernel), rng)
