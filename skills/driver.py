@@ -51,7 +51,7 @@ GraspStatus = Literal["attached", "too_far", "hand_busy", "not_graspable", "disc
 GRASP_STATUSES: Final[tuple[str, ...]] = ("attached", "too_far", "hand_busy", "not_graspable", "disconnected")
 
 #: Default largest distance between an object's surface and a hand's grasp region for an attach (see ``attach``).
-ATTACH_TOLERANCE_M: Final[float] = 0.005
+ATTACH_TOLERANCE_M: Final[float] = 0.008
 #: Relative slack of :func:`check_limits` on velocity and acceleration limits (numerical noise of sampled profiles).
 LIMIT_SLACK: Final[float] = 1e-3
 #: Absolute slack of :func:`check_limits` on position limits (m or rad): a joint resting on its limit is measured

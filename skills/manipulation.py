@@ -25,7 +25,7 @@ from skills.motion import FINGER_TURNS_RAD, chain_q, lift, move_chain, outward, 
 #: Up in the robot base frame.
 UP: Final[Vector] = np.array([0.0, 0.0, 1.0])
 #: Pitches (rad) of the hand tried for a top grasp: 0 is palm straight down (see :func:`grasp_frames`).
-GRASP_PITCHES_RAD: Final[tuple[float, ...]] = (0.0, 0.2, 0.35)
+GRASP_PITCHES_RAD: Final[tuple[float, ...]] = (0.0, 0.2, 0.35, 0.6, 0.9)
 
 
 def detection(context: SkillContext, name: str) -> Detection:
@@ -82,22 +82,33 @@ def grasp(context: SkillContext, side: Side, name: str) -> None:
     if driver.held_object(side) is not None:
         raise SkillFailure(f"the {side} hand already holds {driver.held_object(side)}")
     target = detection(context, name)
-    path = _grasp_path(context, side, target)
+    fruits = tuple(d.name for d in context.driver.detect() if d.kind == "fruit")
+    path = _grasp_path(context, side, target, fruits)
     for q in path[:-1]:
         move_chain(context, side, q, check=False)  # every segment was checked when planned
-    move_chain(context, side, path[-1], allowed=(name,), check=False)
+    try:
+        move_chain(context, side, path[-1], allowed=(name,), check=False)
+    except SkillFailure:
+        # A descent stopped short by the fruit itself (fingers on its rim) ends timed out; the hand closes
+        # anyway and the driver's grasp check decides. Any other outcome fails the grasp.
+        if not context.trajectory_log or context.trajectory_log[-1].status != "timed_out":
+            lift(context, side, fruits)
+            raise
     try:
         close_hand(context, side, name)
     except SkillFailure:
-        lift(context, side)
+        lift(context, side, fruits)
         raise
-    lift(context, side)
+    lift(context, side, fruits)
 
 
-def _grasp_path(context: SkillContext, side: Side, target: Detection) -> list[Vector]:
+def _grasp_path(context: SkillContext, side: Side, target: Detection, fruits: Sequence[str]) -> list[Vector]:
     """The first clear grasp path of :func:`grasp_frames`: from above at carry height (clear of the fixtures),
-    else straight to the hover pose, whose lift back to carry height is clear too; every frame with the first IK
-    solver, then every frame with the fallback. The lift is not part of the returned path."""
+    else straight to the hover pose, whose lift back to carry height is clear of the fixtures too; every frame
+    with the first IK solver, then every frame with the fallback. The lift is not part of the returned path.
+
+    The lift may brush the other ``fruits``: they are light and free to move, and a hand closed on one fruit lifts
+    it out from among its neighbours (the approach and descent still keep clear of them)."""
     motion = context.motion
     last = "no grasp pose"
     for fallback in (False, True):
@@ -106,7 +117,7 @@ def _grasp_path(context: SkillContext, side: Side, target: Detection) -> list[Ve
             hover = palm + UP * motion.hover_height_m
             above = np.array([hover[0], hover[1], max(hover[2], motion.carry_height_m)])
             descent = [(tuple(hover), ()), (tuple(palm), (target.name,))]
-            raised = ((float(palm[0]), float(palm[1]), max(float(palm[2]), motion.carry_height_m)), (target.name,))
+            raised = ((float(palm[0]), float(palm[1]), max(float(palm[2]), motion.carry_height_m)), tuple(fruits))
             for waypoints in ([(tuple(above), ()), *descent], descent):
                 try:  # the lift after the grasp is planned too (then not moved: lift() does it), so it is clear
                     return plan_pose_path(context, side, [*waypoints, raised], normal, fingers,

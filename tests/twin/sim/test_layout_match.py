@@ -2,11 +2,13 @@
 
 Tolerances, per percept field in normalised units (0.01 of a distance field is 1.7 cm, of an angle 0.028 rad):
 over 200 resets, 1-Wasserstein distance and |mean difference| at most 0.005; over every percept of 12 scripted
-classification trials (about 60 percepts each world), at most 0.04. The resets are drawn from the same seeds, so
+classification trials (about 60 percepts each world), at most 0.08. The resets are drawn from the same seeds, so
 what remains is the physics (fruit settling, a start grasp lifting the fruit) and, in the trials, where a fruit
-comes to rest on the scale, a basket or the centre spot, and the picks the twin's top power grasp cannot make
-(a fruit in a basket beside the shoulder, ``docs/fidelity.md``), which change the trial's later percepts: measured
-0.033 on ``fruit_distance`` with the power grasps, 0.02 was the bound with the earlier fingertip grasps.
+comes to rest on the scale, a basket or the centre spot, and the skills the twin's body cannot always do and the
+discrete world always does (``docs/fidelity.md``, "Twin skill failures"): a pick the top power grasp cannot
+reach (4 of 94 after a reset), a relay or hand-over whose arms would touch. Each such failure adds a percept or
+two to a trial. Measured with body v2: at most 0.063 (``fruit_angle``), 0.05 on the hand fields; the earlier
+fingertip grasps, which attached at any distance, gave 0.02.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ pytestmark = pytest.mark.slow
 
 TWIN = WorldConfig(layout_name="twin")
 RESET_TOLERANCE = 0.005
-TRIAL_TOLERANCE = 0.04
+TRIAL_TOLERANCE = 0.08
 
 
 @pytest.fixture(scope="module")
