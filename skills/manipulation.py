@@ -149,7 +149,9 @@ def carry_to(context: SkillContext, side: Side, centre_m: tuple[float, float, fl
     """Moves ``side``'s hand (palm normal along ``axis``) so that the held object's centre lands on ``centre_m``.
 
     The palm target is corrected by the object's offset in the palm frame at the solved orientation (two IK
-    passes), so the fruit lands where asked whichever way the palm faces.
+    passes), so the fruit lands where asked whichever way the palm faces. The finger directions tried start from
+    the hand's current one (projected square to ``axis``), so a carry does not turn the wrist unless it must: a
+    turned wrist's straight joint path swings the hand through the other arm's space.
 
     Raises:
         SkillFailure: nothing is held, or the move is unreachable or collides.
@@ -158,12 +160,21 @@ def carry_to(context: SkillContext, side: Side, centre_m: tuple[float, float, fl
     chain = context.kinematics.chains[side]
     goal = np.asarray(centre_m, dtype=np.float64)
     touching = (*allowed, held.name)
-    q = plan_palm(context, side, tuple(goal - axis * float(np.linalg.norm(offset))), touching, axis=axis)
+    q = plan_palm(context, side, tuple(goal - axis * float(np.linalg.norm(offset))), touching, axis=axis,
+                  fingers=_square_to(chain.palm_pose(chain_q(context, side)).rotation[:, 1], axis))
     fingers = chain.palm_pose(q).rotation[:, 1]
     for _ in range(2):
         rotation = chain.palm_pose(q).rotation
         q = solve(context, side, goal - rotation @ offset, axis=axis, seed=q, fingers=fingers)
     move_chain(context, side, q, touching)
+
+
+def _square_to(direction: Vector, axis: Vector) -> Vector | None:
+    """``direction`` with its component along ``axis`` removed and normalised; None when nearly parallel."""
+    unit_axis = np.asarray(axis, dtype=np.float64) / float(np.linalg.norm(axis))
+    square = np.asarray(direction, dtype=np.float64) - unit_axis * float(np.dot(direction, unit_axis))
+    norm = float(np.linalg.norm(square))
+    return square / norm if norm > 1e-3 else None
 
 
 def put_down(context: SkillContext, side: Side, xy_m: tuple[float, float], bottom_z_m: float,

@@ -52,5 +52,5 @@ def first_collision(scene: Scene, moving: Sequence[Side], allowed: Sequence[str]
         for right in links["right"]:
             if pb.getClosestPoints(robot, robot, threshold, linkIndexA=left, linkIndexB=right,
                                    physicsClientId=client):
-                return "the arms hit each other"
+                return f"the arms hit each other (arm_left link {left}, arm_right link {right})"
     return ""

@@ -2,13 +2,13 @@
 
 Tolerances, per percept field in normalised units (0.01 of a distance field is 1.7 cm, of an angle 0.028 rad):
 over 200 resets, 1-Wasserstein distance and |mean difference| at most 0.005; over every percept of 12 scripted
-classification trials (about 60 percepts each world), at most 0.08. The resets are drawn from the same seeds, so
+classification trials (about 60 percepts each world), at most 0.02. The resets are drawn from the same seeds, so
 what remains is the physics (fruit settling, a start grasp lifting the fruit) and, in the trials, where a fruit
 comes to rest on the scale, a basket or the centre spot, and the skills the twin's body cannot always do and the
-discrete world always does (``docs/fidelity.md``, "Twin skill failures"): a pick the top power grasp cannot
-reach (4 of 94 after a reset), a relay or hand-over whose arms would touch. Each such failure adds a percept or
-two to a trial. Measured with body v2: at most 0.063 (``fruit_angle``), 0.05 on the hand fields; the earlier
-fingertip grasps, which attached at any distance, gave 0.02.
+discrete world always does (``docs/fidelity.md``, "Twin skill failures"): a pick no top power grasp reaches
+clear, a hand-over whose arms would touch. Each such failure can add a percept to a trial. Measured with body v2:
+55 percepts in each world, at most 0.012 (``fruit_angle``); the earlier fingertip grasps, which attached at any
+distance, gave 0.02.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ pytestmark = pytest.mark.slow
 
 TWIN = WorldConfig(layout_name="twin")
 RESET_TOLERANCE = 0.005
-TRIAL_TOLERANCE = 0.08
+TRIAL_TOLERANCE = 0.02
 
 
 @pytest.fixture(scope="module")
