@@ -504,8 +504,12 @@ class ClassifierBank:
           in OpenBLAS, which splits its sums) takes the plain :meth:`_gradient`;
         * the output layer's input gradient, an outer product, is one multiply instead of a K = 1 matmul (the
           same single products; the hidden layers keep ``delta @ W.T`` on the transposed view: a transposed
-          copy is faster but OpenBLAS then sums in another order for some batch sizes).
+          copy is faster but OpenBLAS then sums in another order for some batch sizes);
+        * Adam's update is one compiled pass over the row (:func:`architecture.adam_update.adam_update`: the
+          same float32 operations per element as :meth:`_adam_step`'s twelve numpy calls, the same bits).
         """
+        from architecture.adam_update import adam_update  # numba loads on the first training call
+
         cfg = self.config
         n = x32.shape[0]
         batch = cfg.batch_size
@@ -521,7 +525,7 @@ class ClassifierBank:
         grads = self._layout.augmented_views(self._grad)
         last_bias_grad = grads[last][-1]
         outer_last = kernels[last].shape[1] == 1
-        p, m, v, g, tmp = row, self._adam_m[slot], self._adam_v[slot], self._grad, self._tmp
+        p, m, v, g = row, self._adam_m[slot], self._adam_v[slot], self._grad
         one_minus_beta1, beta2 = np.float32(1.0 - cfg.beta1), np.float32(cfg.beta2)
         one_minus_beta2, eps = np.float32(1.0 - cfg.beta2), np.float32(cfg.eps)
         matmul, maximum, multiply, greater = np.matmul, np.maximum, np.multiply, np.greater
@@ -566,20 +570,10 @@ class ClassifierBank:
                             matmul(delta[index], transposed[index], out=delta[index - 1])
                         greater(act[index - 1], 0.0, out=mask[index - 1])
                         delta[index - 1] *= mask[index - 1]
-                # Adam (torch.optim.Adam's formula, as _adam_step)
-                np.subtract(g, m, out=tmp)
-                tmp *= one_minus_beta1
-                m += tmp
-                v *= beta2
-                multiply(g, g, out=tmp)
-                tmp *= one_minus_beta2
-                v += tmp
-                np.sqrt(v, out=tmp)
-                tmp /= np.float32(math.sqrt(1.0 - cfg.beta2 ** step))
-                tmp += eps
-                np.divide(m, tmp, out=tmp)
-                tmp *= np.float32(cfg.learning_rate / (1.0 - cfg.beta1 ** step))
-                p -= tmp
+                # Adam (torch.optim.Adam's formula, as _adam_step, in one compiled pass with the same bits)
+                adam_update(p, m, v, g, one_minus_beta1, beta2, one_minus_beta2,
+                            np.float32(math.sqrt(1.0 - cfg.beta2 ** step)), eps,
+                            np.float32(cfg.learning_rate / (1.0 - cfg.beta1 ** step)))
                 self._steps[slot] = step
                 step += 1
             epochs_run += 1
