@@ -16,10 +16,11 @@ from twin.sim.embodied import EmbodiedWorld
 from twin.world.config import WorldConfig
 from twin.world.task import Stage, iteration_for_stage
 
-#: A policy sequence that meets every policy's precondition on most layouts (all eight policies).
+#: A policy sequence that meets every policy's precondition on most layouts (all eight policies): discard follows a
+#: test, so the active scale allows it whichever hand picked.
 SEQUENCE: tuple[str, ...] = ("ask_nicely", "pick_fruit", "change_hands", "place_fruit", "pick_fruit", "test_fruit",
-                             "accept_fruit", "pick_fruit", "discard_fruit", "accept_fruit", "pick_fruit",
-                             "discard_fruit", "press_button")
+                             "accept_fruit", "pick_fruit", "test_fruit", "discard_fruit", "pick_fruit",
+                             "discard_fruit", "accept_fruit", "press_button")
 
 
 @dataclass
