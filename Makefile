@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev,ray]'
 	touch $(STAMP)
 
-## The main job: the paper's experiment (3 conditions x 10 seeds x 750 trials: 5 min 32 s on an idle 2-core machine), ending with Fig. 4.
+## The main job: the paper's experiment (3 conditions x 10 seeds x 750 trials: 4 min 33 s on an idle 2-core machine), ending with Fig. 4.
 reproduce: $(STAMP)
 	$(BIN)/emdb reproduce --out runs/reproduction
 
