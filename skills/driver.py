@@ -24,7 +24,7 @@ Conventions:
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Collection, Sequence
 from dataclasses import dataclass
 from types import TracebackType
 from typing import Final, Literal, Protocol, Self, runtime_checkable
@@ -32,7 +32,7 @@ from typing import Final, Literal, Protocol, Self, runtime_checkable
 import numpy as np
 import numpy.typing as npt
 
-from skills.errors import LimitViolation, SkillsConfigError, TrajectoryError
+from skills.errors import LimitViolation, SkillsConfigError, TrajectoryError, UnknownName
 from skills.kinematics import Side
 
 Array = npt.NDArray[np.float64]
@@ -301,6 +301,24 @@ def trajectory_velocities(trajectory: JointTrajectory, start: Array | None) -> l
             segments.append((index, np.full(point.positions.shape, np.inf)))  # a jump at t = 0
         previous_q, previous_t = point.positions, point.time_from_start_s
     return segments
+
+
+def known_joints(names: Sequence[str] | None, available: Collection[str], robot: str) -> tuple[str, ...]:
+    """The one joint-name rule of every driver: ``names`` (None: all of ``available``), each one of ``available``.
+
+    Args:
+        names: the joints asked for, in the caller's order.
+        available: the driver's joints (any collection; a dict is checked by key).
+        robot: how the message names the driver's robot (``"the twin"``, ``"the fake"``, ``"the robot"``).
+
+    Raises:
+        UnknownName: naming the unknown joints and the available ones.
+    """
+    wanted = tuple(available) if names is None else tuple(names)
+    unknown = [n for n in wanted if n not in available]
+    if unknown:
+        raise UnknownName(f"unknown joints {unknown}; {robot} has {tuple(available)}")
+    return wanted
 
 
 def check_limits(trajectory: JointTrajectory, limits: JointLimits, start: Array | None = None) -> None:

@@ -38,8 +38,9 @@ from skills.driver import (
     TrajectoryResult,
     TrajectoryStatus,
     check_limits,
+    known_joints,
 )
-from skills.errors import DriverDisconnected, LimitViolation, UnknownName
+from skills.errors import DriverDisconnected, LimitViolation
 from skills.hand import grasp_distance_m, held_centre_m
 from skills.kinematics import SIDES, TORSO_JOINT, RobotKinematics, Side, chain_joint_names, raw_robot_urdf
 from skills.motion import ready_configuration
@@ -166,11 +167,7 @@ class KinematicDriver(DriverContextMixin):
         return self._limits.names
 
     def _chosen(self, names: Sequence[str] | None) -> tuple[str, ...]:
-        chosen = self.joint_names if names is None else tuple(names)
-        unknown = [n for n in chosen if n not in self._q]
-        if unknown:
-            raise UnknownName(f"unknown joints {unknown}; the fake has {self.joint_names}")
-        return chosen
+        return known_joints(self.joint_names if names is None else names, self._q, "the fake")
 
     def joint_state(self, names: Sequence[str] | None = None) -> JointState:
         """Exact positions; velocities and efforts are zero at rest."""

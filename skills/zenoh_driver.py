@@ -41,6 +41,7 @@ from skills.driver import (
     TrajectoryResult,
     TrajectoryStatus,
     check_limits,
+    known_joints,
 )
 from skills.errors import DriverDisconnected, DriverTimeout, LimitViolation, SkillsConfigError, UnknownName
 from skills.kinematics import SIDES, Side
@@ -376,11 +377,7 @@ class ZenohDriver(DriverContextMixin):
         return self._names
 
     def _known(self, names: Sequence[str] | None) -> tuple[str, ...]:
-        wanted = self._names if names is None else tuple(names)
-        unknown = [n for n in wanted if n not in self._names]
-        if unknown:
-            raise UnknownName(f"joints {unknown} are not among {self._names}")
-        return wanted
+        return known_joints(names, self._names, "the robot")
 
     def joint_state(self, names: Sequence[str] | None = None) -> JointState:
         """The latest ``joint_states`` restricted to ``names`` (None: :attr:`joint_names`)."""

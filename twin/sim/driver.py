@@ -38,8 +38,9 @@ from skills.driver import (
     TrajectoryResult,
     TrajectoryStatus,
     check_limits,
+    known_joints,
 )
-from skills.errors import DriverDisconnected, LimitViolation, UnknownName
+from skills.errors import DriverDisconnected, LimitViolation
 from skills.hand import grasp_distance_m, held_centre_m
 from skills.kinematics import SIDES, TORSO_JOINT, RobotKinematics, Side, chain_joint_names
 from skills.trajectory import interpolate
@@ -152,10 +153,7 @@ class PyBulletDriver(DriverContextMixin):
         return tuple(self.scene.joint_index)
 
     def _indices(self, names: Sequence[str]) -> list[int]:
-        unknown = [n for n in names if n not in self.scene.joint_index]
-        if unknown:
-            raise UnknownName(f"unknown joints {unknown}; the twin has {self.joint_names}")
-        return [self.scene.joint_index[n] for n in names]
+        return [self.scene.joint_index[n] for n in known_joints(names, self.scene.joint_index, "the twin")]
 
     def _positions(self, names: Sequence[str]) -> Array:
         states = pb.getJointStates(self._robot, self._indices(names), physicsClientId=self._client)
