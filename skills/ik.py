@@ -19,6 +19,16 @@ from skills.kinematics import ChainModel, HandFrame, Vector
 DOWN: Vector = np.array([0.0, 0.0, -1.0])
 
 
+def square_to(direction: Vector, unit_axis: Vector, min_norm: float) -> Vector | None:
+    """``direction`` with its component along ``unit_axis`` removed, as a unit vector (Gram-Schmidt).
+
+    Returns None when the remainder is shorter than ``min_norm`` (``direction`` nearly along the axis).
+    """
+    square = np.asarray(direction, dtype=np.float64) - unit_axis * float(direction @ unit_axis)
+    norm = float(np.linalg.norm(square))
+    return square / norm if norm >= min_norm else None
+
+
 @dataclass(frozen=True)
 class IkTarget:
     """What a hand frame should reach (robot base frame).
@@ -238,10 +248,10 @@ def _pink_tasks(chain: ChainModel, settings: IkSettings, hand_frame: HandFrame) 
 
 def _rotation_with_x(axis: Vector, current: pin.SE3) -> Vector:
     x = axis / np.linalg.norm(axis)
-    y = current.rotation[:, 1] - x * float(current.rotation[:, 1] @ x)
-    if np.linalg.norm(y) < 1e-6:
+    y = square_to(current.rotation[:, 1], x, 1e-6)
+    if y is None:
         y = np.cross(x, np.array([1.0, 0.0, 0.0]))
-    y = y / np.linalg.norm(y)
+        y = y / np.linalg.norm(y)
     return np.column_stack([x, y, np.cross(x, y)])
 
 

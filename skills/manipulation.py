@@ -18,7 +18,7 @@ from skills.base import SkillContext, SkillFailure, planar_distance
 from skills.driver import Detection
 from skills.geometry import find
 from skills.hand import grasp_palm_position_m
-from skills.ik import DOWN
+from skills.ik import DOWN, square_to
 from skills.kinematics import Side, Vector
 from skills.motion import FINGER_TURNS_RAD, chain_q, lift, move_chain, outward, plan_palm, plan_pose_path, solve, turned
 
@@ -161,20 +161,13 @@ def carry_to(context: SkillContext, side: Side, centre_m: tuple[float, float, fl
     goal = np.asarray(centre_m, dtype=np.float64)
     touching = (*allowed, held.name)
     q = plan_palm(context, side, tuple(goal - axis * float(np.linalg.norm(offset))), touching, axis=axis,
-                  fingers=_square_to(chain.palm_pose(chain_q(context, side)).rotation[:, 1], axis))
+                  fingers=square_to(chain.palm_pose(chain_q(context, side)).rotation[:, 1],
+                                    axis / float(np.linalg.norm(axis)), 1e-3))
     fingers = chain.palm_pose(q).rotation[:, 1]
     for _ in range(2):
         rotation = chain.palm_pose(q).rotation
         q = solve(context, side, goal - rotation @ offset, axis=axis, seed=q, fingers=fingers)
     move_chain(context, side, q, touching)
-
-
-def _square_to(direction: Vector, axis: Vector) -> Vector | None:
-    """``direction`` with its component along ``axis`` removed and normalised; None when nearly parallel."""
-    unit_axis = np.asarray(axis, dtype=np.float64) / float(np.linalg.norm(axis))
-    square = np.asarray(direction, dtype=np.float64) - unit_axis * float(np.dot(direction, unit_axis))
-    norm = float(np.linalg.norm(square))
-    return square / norm if norm > 1e-3 else None
 
 
 def put_down(context: SkillContext, side: Side, xy_m: tuple[float, float], bottom_z_m: float,
