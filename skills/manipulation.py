@@ -83,7 +83,7 @@ def grasp(context: SkillContext, side: Side, name: str) -> None:
         raise SkillFailure(f"the {side} hand already holds {driver.held_object(side)}")
     target = detection(context, name)
     fruits = tuple(d.name for d in context.driver.detect() if d.kind == "fruit")
-    path = _grasp_path(context, side, target, fruits)
+    path = grasp_path(context, side, target, fruits)
     for q in path[:-1]:
         move_chain(context, side, q, check=False)  # every segment was checked when planned
     try:
@@ -102,16 +102,22 @@ def grasp(context: SkillContext, side: Side, name: str) -> None:
     lift(context, side, fruits)
 
 
-def _grasp_path(context: SkillContext, side: Side, target: Detection, fruits: Sequence[str]) -> list[Vector]:
-    """The first clear grasp path of :func:`grasp_frames`: from above at carry height (clear of the fixtures),
-    else straight to the hover pose, whose lift back to carry height is clear of the fixtures too; every frame
-    with the first IK solver, then every frame with the fallback. The lift is not part of the returned path.
+def grasp_path(context: SkillContext, side: Side, target: Detection, fruits: Sequence[str],
+               fallback: bool = True) -> list[Vector]:
+    """Plans (moves nothing) the first clear grasp path of :func:`grasp_frames`: from above at carry height (clear
+    of the fixtures), else straight to the hover pose, whose lift back to carry height is clear of the fixtures
+    too; every frame with the first IK solver, then (unless ``fallback`` is False) every frame with the fallback
+    solver. The lift is not part of the returned path.
 
     The lift may brush the other ``fruits``: they are light and free to move, and a hand closed on one fruit lifts
-    it out from among its neighbours (the approach and descent still keep clear of them)."""
+    it out from among its neighbours (the approach and descent still keep clear of them).
+
+    Raises:
+        SkillFailure: no frame of :func:`grasp_frames` gives a reachable, clear path (the last reason is given).
+    """
     motion = context.motion
     last = "no grasp pose"
-    for fallback in (False, True):
+    for use_fallback in (False, True) if fallback else (False,):
         for normal, fingers in grasp_frames(tuple(float(v) for v in target.position_m)):
             palm = grasp_palm_position_m(target, normal, motion.grasp_gap_m)
             hover = palm + UP * motion.hover_height_m
@@ -121,7 +127,7 @@ def _grasp_path(context: SkillContext, side: Side, target: Detection, fruits: Se
             for waypoints in ([(tuple(above), ()), *descent], descent):
                 try:  # the lift after the grasp is planned too (then not moved: lift() does it), so it is clear
                     return plan_pose_path(context, side, [*waypoints, raised], normal, fingers,
-                                          fallback=fallback)[:-1]
+                                          fallback=use_fallback)[:-1]
                 except SkillFailure as failure:
                     last = str(failure)
         if context.fallback_solver is None:

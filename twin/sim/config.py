@@ -11,7 +11,7 @@ from pathlib import Path
 
 from skills.config import MotionConfig
 from skills.driver import ATTACH_TOLERANCE_M, AccelerationDefaults
-from twin.errors import ConfigError, check_flag, check_number
+from twin.errors import ConfigError, check_flag, check_int, check_number
 from twin.world.twin_layout import TwinLayout
 
 __all__ = ["TwinConfig", "TwinLayout"]
@@ -38,6 +38,11 @@ class TwinConfig:
         attach_tolerance_m: largest distance of a fruit from a hand's power-grasp position for an attach.
         contact_force_n: a robot contact with a non-allowed body pushing harder than this stops a trajectory.
         acceleration: acceleration limits the driver reports (the TIAGo++ URDF has none).
+        help_after_failed_picks: after this many failed picks of the same fruit in a row (within a trial), the
+            experimenter moves that fruit to a spot of the collection area where a grasp plans (0 = never; see
+            ``docs/fidelity.md``).
+        help_spot_tries: spots the experimenter tries (each drawn from the run's generator) before giving up.
+        help_clearance_m: extra gap the experimenter leaves around a moved fruit (room for the hand).
     """
 
     layout: TwinLayout = field(default_factory=TwinLayout)
@@ -54,6 +59,9 @@ class TwinConfig:
     attach_tolerance_m: float = ATTACH_TOLERANCE_M
     contact_force_n: float = 1.0
     acceleration: AccelerationDefaults = field(default_factory=AccelerationDefaults)
+    help_after_failed_picks: int = 2
+    help_spot_tries: int = 8
+    help_clearance_m: float = 0.04
 
     def __post_init__(self) -> None:
         if not isinstance(self.layout, TwinLayout):
@@ -67,6 +75,9 @@ class TwinConfig:
             check_number(f"twin.{name}", getattr(self, name), 0, low_open=True)
         if not isinstance(self.acceleration, AccelerationDefaults):
             raise ConfigError(f"twin.acceleration={self.acceleration!r}: expected AccelerationDefaults")
+        for name in ("help_after_failed_picks", "help_spot_tries"):
+            check_int(f"twin.{name}", getattr(self, name), 0)
+        check_number("twin.help_clearance_m", self.help_clearance_m, 0)
         if self.ik_solver not in ("dls", "pink"):
             raise ConfigError(f"twin.ik_solver={self.ik_solver!r}: allowed 'dls', 'pink'")
         for name in ("gui", "echo_speech"):

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any, Final
 
 import numpy as np
@@ -22,6 +23,7 @@ from skills.handover import ChangeHands
 from skills.ik import IkSolverName, ik_solver
 from skills.interaction import AskNicely, PressButton
 from skills.kinematics import SIDES, RobotKinematics, Side, chain_joint_names
+from skills.manipulation import grasp_path
 from skills.motion import move_chain, park, ready_configuration
 from skills.pick_place import PickFruit, PlaceFruit, SortFruit, TestFruit
 from twin.sim.camera import CameraImage, HeadCamera, HeadCameraConfig
@@ -40,6 +42,7 @@ from twin.sim.scene import (
     remove_fruits,
     spawn_fruit,
 )
+from twin.world.arrangement import collection_xy
 from twin.world.base import Observation, PolicyOutcome, TaskWorld
 from twin.world.config import WorldConfig
 from twin.world.frames import sim_polar
@@ -49,6 +52,29 @@ from twin.world.task import FruitShopTask, Situation
 LOG = logging.getLogger("emdb.twin")
 #: A fruit whose bottom is within this of the scale plate's top rests on the plate.
 ON_PLATE_M: Final[float] = 0.02
+
+
+@dataclass
+class FailedPicks:
+    """Failed picks of one fruit in a row within the trial (what the experimenter watches for).
+
+    Attributes:
+        fruit: the fruit of the last failed pick ("" = none since the last success or reset).
+        count: failed picks of ``fruit`` in a row.
+    """
+
+    fruit: str = ""
+    count: int = 0
+
+    def record(self, fruit: str) -> int:
+        """Counts a failed pick of ``fruit`` and returns how many in a row it makes."""
+        self.count = self.count + 1 if fruit == self.fruit else 1
+        self.fruit = fruit
+        return self.count
+
+    def clear(self) -> None:
+        """Forgets the failures (after a successful pick, a reset or the experimenter's help)."""
+        self.fruit, self.count = "", 0
 
 
 class EmbodiedWorld(TaskWorld):
@@ -77,6 +103,7 @@ class EmbodiedWorld(TaskWorld):
             solver=ik_solver(primary), fallback_solver=ik_solver("dls" if primary == "pink" else "pink"))
         self.experimenter = SimExperimenter(self.scene, self.driver, self.context)
         self.last_skill: SkillResult | None = None
+        self.failed_picks = FailedPicks()
         #: Fruits the reset laid on the scale plate: as in the reference they leave the scale inactive.
         self.laid_on_scale: set[str] = set()
         self._policies: dict[str, Callable[[], PolicyOutcome]] = {
@@ -91,6 +118,7 @@ class EmbodiedWorld(TaskWorld):
         """Draws a new trial layout from the generator and builds it in the scene."""
         self._reseed(seed)
         self.task.reset()
+        self.failed_picks.clear()
         self.arrange(draw_arrangement(self.rng, self.config, self.twin_config.layout, self.stage))
         self.laid_on_scale = set(self.fruits_on_plate())
         return self._observe("reset", PolicyOutcome(True))
@@ -251,7 +279,41 @@ class EmbodiedWorld(TaskWorld):
         outcome = self._run(PickFruit(closest.name, side_of(float(closest.position_m[1]))))
         if self._holding() is not None:
             self.task.on_pick(index)
+            self.failed_picks.clear()
+        elif 0 < self.twin_config.help_after_failed_picks <= self.failed_picks.record(closest.name):
+            self._move_within_reach(closest.name)
         return outcome
+
+    def _move_within_reach(self, name: str) -> None:
+        """The experimenter's help after repeated failed picks of fruit ``name`` (``docs/fidelity.md``).
+
+        As a person supervising the robot would, the experimenter sets the fruit down on a free spot of the
+        collection area (drawn from the run's generator, ``help_clearance_m`` clear of the other fruit and the
+        scale) where a grasp of the arm on that side plans clear, trying up to ``help_spot_tries`` spots; after the
+        last try the fruit stays on that spot.
+        """
+        self.failed_picks.clear()
+        spec = self.scene.fruits[name][1]
+        others = [(float(d.position_m[0]), float(d.position_m[1]), d.size_m / 2) for d in self.driver.detect()
+                  if d.kind == "fruit" and d.name != name]
+        scale_xy = self.scene.fixture_xy_m["scale"]
+        for attempt in range(1, self.twin_config.help_spot_tries + 1):
+            xy = collection_xy(self.rng, self.twin_config.layout, spec.size_m / 2 + self.twin_config.help_clearance_m,
+                               list(others), scale_xy)
+            self.experimenter.move(name, xy)
+            detections = self.driver.detect()
+            target = find(detections, name)
+            assert target is not None
+            try:  # the first IK solver only: a quick screen (a failed full search takes seconds)
+                grasp_path(self.context, side_of(xy[1]), target, [d.name for d in detections if d.kind == "fruit"],
+                           fallback=False)
+            except SkillFailure as failure:
+                LOG.debug("spot %d (%.3f, %.3f) m: %s", attempt, *xy, failure)
+                continue
+            LOG.info("the experimenter moved %s within reach to (%.3f, %.3f) m (spot %d)", name, *xy, attempt)
+            return
+        LOG.warning("the experimenter found no spot where %s can be grasped in %d tries", name,
+                    self.twin_config.help_spot_tries)
 
     def _test(self) -> PolicyOutcome:
         holding = self._holding()
@@ -324,6 +386,7 @@ class EmbodiedWorld(TaskWorld):
             "joints": dict(zip(joints, (float(v) for v in self.driver.read_joints(joints)), strict=True)),
             "task": self.task.get_state(),
             "laid_on_scale": sorted(self.laid_on_scale),
+            "failed_picks": [self.failed_picks.fruit, self.failed_picks.count],
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
@@ -342,5 +405,11 @@ class EmbodiedWorld(TaskWorld):
             if held is not None:
                 self.driver.restore_grasp(side, held)
         self.driver.set_button_light(bool(state["button_light"]))
+        self.restore_bookkeeping(state)
+
+    def restore_bookkeeping(self, state: dict[str, Any]) -> None:
+        """Restores the task's bookkeeping, the reset's scale fruits and the failed-pick count of ``state``."""
         self.task.set_state(state["task"])
         self.laid_on_scale = set(state.get("laid_on_scale", ()))
+        fruit, count = state.get("failed_picks", ("", 0))
+        self.failed_picks = FailedPicks(str(fruit), int(count))

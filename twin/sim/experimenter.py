@@ -67,6 +67,12 @@ class SimExperimenter:
         """Creates a fruit resting on the table at ``xy_m``."""
         return self.add(FruitPlacement(spec, "table", xy_m))
 
+    def move(self, name: str, xy_m: tuple[float, float]) -> None:
+        """Picks fruit ``name`` up by hand and sets it down upright on the table at ``xy_m``; lets it settle."""
+        spec = self.scene.fruits[name][1]
+        place_fruit(self.scene, name, self.rest_position(FruitPlacement(spec, "table", xy_m)))
+        self.driver.advance(SETTLE_S)
+
     def hold(self, name: str, side: Side) -> bool:
         """Puts fruit ``name`` into ``side``'s palm (power grasp) at carry height above where it lies.
 

@@ -26,7 +26,7 @@ from skills.kinematics import SIDES, RobotKinematics
 from skills.zenoh_driver import ZenohDriver, ZenohDriverConfig
 from twin.sim.camera import HeadCameraConfig
 from twin.sim.config import TwinConfig
-from twin.sim.embodied import EmbodiedWorld
+from twin.sim.embodied import EmbodiedWorld, FailedPicks
 from twin.sim.reset import Arrangement, FruitPlacement, centre_spot_xy
 from twin.sim.robot_model import prepared_robot_urdf
 from twin.sim.scene import FruitSpec, SceneFrame
@@ -113,6 +113,10 @@ class RemoteExperimenter:
         """Creates a fruit resting on the table at ``xy_m``."""
         return self.add(FruitPlacement(spec, "table", xy_m))
 
+    def move(self, name: str, xy_m: tuple[float, float]) -> None:
+        """Sets fruit ``name`` down upright on the table at ``xy_m`` on the server; it settles there."""
+        self._call("move_fruit", name=name, xy_m=[float(xy_m[0]), float(xy_m[1])])
+
 
 class WireWorld(EmbodiedWorld):
     """The fruit shop on a served twin (see the module docstring).
@@ -148,6 +152,7 @@ class WireWorld(EmbodiedWorld):
             solver=ik_solver(primary), fallback_solver=ik_solver("dls" if primary == "pink" else "pink"))
         self.experimenter = RemoteExperimenter(self)  # type: ignore[assignment]
         self.last_skill = None
+        self.failed_picks = FailedPicks()
         self.laid_on_scale: set[str] = set()
         self._policies = self._policy_table()
         self.refresh()
@@ -193,5 +198,4 @@ class WireWorld(EmbodiedWorld):
         """Restores a checkpointed state on the server, then the task's bookkeeping here."""
         self.body.scene_request("set_state", **state)
         self.refresh()
-        self.task.set_state(state["task"])
-        self.laid_on_scale = set(state.get("laid_on_scale", ()))
+        self.restore_bookkeeping(state)

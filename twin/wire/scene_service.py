@@ -78,6 +78,8 @@ class SceneService:
                 world.arrange(arrangement_from_json(args))
             elif op == "add":
                 return world.experimenter.add(placement_from_json(args))
+            elif op == "move_fruit":
+                world.experimenter.move(str(args["name"]), (float(args["xy_m"][0]), float(args["xy_m"][1])))
             elif op == "reset_joints":
                 world.driver.reset_joints(tuple(args["names"]), np.array(args["positions"], dtype=np.float64))
             elif op == "set_state":
@@ -86,7 +88,7 @@ class SceneService:
                 return json.dumps(self.describe())
             else:
                 raise ValueError(f"scene op {op!r}: expected home, remove_objects, place_fruit, set_button_light, "
-                                 "arrange, add, reset_joints, set_state or describe")
+                                 "arrange, add, move_fruit, reset_joints, set_state or describe")
         except (KeyError, TypeError) as error:
             raise ValueError(f"scene op {op!r}: bad arguments {args!r}: {error}") from error
         return ""

@@ -96,8 +96,12 @@ def _clear(xy: tuple[float, float], radius: float, taken: list[tuple[float, floa
     return all(math.hypot(xy[0] - x, xy[1] - y) >= radius + r + gap for x, y, r in taken)
 
 
-def _collection_xy(rng: np.random.Generator, layout: TwinLayout, radius: float,
-                   taken: list[tuple[float, float, float]], scale_xy: tuple[float, float]) -> tuple[float, float]:
+def collection_xy(rng: np.random.Generator, layout: TwinLayout, radius: float,
+                  taken: list[tuple[float, float, float]], scale_xy: tuple[float, float]) -> tuple[float, float]:
+    """Draws a free spot of the collection area for a fruit of ``radius`` (``taken``: other fruits' x, y, radius).
+
+    Up to :data:`MAX_SPOT_TRIES` draws; an exhausted search keeps the last draw.
+    """
     xy = (0.0, 0.0)
     for _ in range(MAX_SPOT_TRIES):
         sign = 1.0 if rng.uniform() < 0.5 else -1.0
@@ -116,7 +120,7 @@ def draw_collection_fruits(rng: np.random.Generator, layout: TwinLayout, count: 
     fruits = []
     for _ in range(count):
         shape, size = _draw_shape_size(rng, layout)
-        xy = _collection_xy(rng, layout, size / 2, taken, scale_xy)
+        xy = collection_xy(rng, layout, size / 2, taken, scale_xy)
         taken.append((xy[0], xy[1], size / 2))
         fruits.append(FruitDraw(shape, size, "table", xy))
     return fruits
