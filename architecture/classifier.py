@@ -497,7 +497,8 @@ class ClassifierBank:
         * every buffer, view and constant is prepared once per call;
         * each layer's input carries a column of ones and its kernel the bias as one more row (they are
           adjacent in the flat row), so one matmul gives ``h @ W + b`` and one ``[h, 1].T @ delta`` gives the
-          kernel and the bias gradients. OpenBLAS accumulates each output over k in order, so adding the bias
+          kernel and the bias gradients. OpenBLAS's SkylakeX kernel (pinned by :mod:`architecture.runtime`;
+          its Haswell kernel sums otherwise) accumulates each output over k in order, so adding the bias
           as the last product (``1 * b``) and summing the bias gradient as products ``1 * delta`` round
           exactly like the separate add and the axis-0 sum; the output layer's single-column bias gradient
           keeps ``np.add.reduce`` (numpy sums a contiguous column pairwise), and a one-sample batch (a gemv

@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
-import pytest
-
 from architecture.runtime import configure_process
-from tests.helpers import make_world
-from twin.world.discrete import DiscreteEventWorld
 
-configure_process()
+configure_process()  # before numpy loads (below): one thread, the pinned BLAS kernel
+
+import pytest  # noqa: E402
+
+from tests.helpers import make_world  # noqa: E402
+from twin.world.discrete import DiscreteEventWorld  # noqa: E402
 
 #: Driver factories the conformance suite runs against when no ``--driver`` is given.
 DEFAULT_DRIVERS = ("twin.sim.conformance:factory", "skills.fake_driver:factory")

@@ -39,7 +39,7 @@ from pathlib import Path
 from typing import Any, Protocol, TypeVar
 
 from architecture.run_files import TRIALS_FILE
-from architecture.runtime import THREAD_VARIABLES, configure_process
+from architecture.runtime import configure_process, numeric_environment
 from twin.errors import ConfigError, TwinError, check_int, check_number
 from twin.experiment.run_folder import is_done
 
@@ -305,13 +305,14 @@ def start_ray(config: ExecutorConfig) -> Any:
     """Starts (``ray_address="local"``) or joins the Ray instance of ``config``; returns the ``ray`` module.
 
     A local instance has the dashboard off, listens on 127.0.0.1 only, has ``jobs`` CPUs and gives its workers
-    the driver's import path. Every worker gets the one-thread variables. Raises :class:`RayMissingError` when
+    the driver's import path. Every worker gets the one-thread variables and the BLAS kernel pin (read from this
+    machine's CPU: a remote cluster's nodes need the same AVX-512 subsets). Raises :class:`RayMissingError` when
     Ray is not installed.
     """
     ray = _ray_module()
     if ray.is_initialized():
         return ray
-    env = {name: "1" for name in THREAD_VARIABLES}
+    env = numeric_environment()
     if config.ray_address == LOCAL_RAY:  # the workers see the driver's import path, as spawn children do
         env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p and Path(p).is_dir())
     runtime_env = {"env_vars": env}
