@@ -75,8 +75,8 @@ class TwinConfig:
             check_number(f"twin.{name}", getattr(self, name), 0, low_open=True)
         if not isinstance(self.acceleration, AccelerationDefaults):
             raise ConfigError(f"twin.acceleration={self.acceleration!r}: expected AccelerationDefaults")
-        for name in ("help_after_failed_picks", "help_spot_tries"):
-            check_int(f"twin.{name}", getattr(self, name), 0)
+        check_int("twin.help_after_failed_picks", self.help_after_failed_picks, 0)
+        check_int("twin.help_spot_tries", self.help_spot_tries, 1)
         check_number("twin.help_clearance_m", self.help_clearance_m, 0)
         if self.ik_solver not in ("dls", "pink"):
             raise ConfigError(f"twin.ik_solver={self.ik_solver!r}: allowed 'dls', 'pink'")

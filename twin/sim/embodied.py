@@ -280,8 +280,10 @@ class EmbodiedWorld(TaskWorld):
         if self._holding() is not None:
             self.task.on_pick(index)
             self.failed_picks.clear()
-        elif 0 < self.twin_config.help_after_failed_picks <= self.failed_picks.record(closest.name):
-            self._move_within_reach(closest.name)
+        else:
+            in_a_row = self.failed_picks.record(closest.name)
+            if 0 < self.twin_config.help_after_failed_picks <= in_a_row:
+                self._move_within_reach(closest.name)
         return outcome
 
     def _move_within_reach(self, name: str) -> None:

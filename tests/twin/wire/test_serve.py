@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from skills.driver import JointTrajectory, TrajectoryPoint
-from skills.errors import DriverDisconnected
+from skills.errors import DriverDisconnected, SkillsConfigError
 from skills.operator import FruitRequest
 from skills.wire import keys
 from skills.zenoh_driver import WireSceneOperator, ZenohDriver, ZenohDriverConfig
@@ -105,6 +105,19 @@ def test_hands_perception_sensors_and_speech(driver: ZenohDriver) -> None:
     driver.say("over the wire")
     operator.remove_objects()
     assert "fruit" not in [d.kind for d in driver.detect()]
+
+
+def test_the_experimenter_moves_a_fruit_over_the_wire(driver: ZenohDriver) -> None:
+    """``move_fruit`` (the experimenter's help after failed picks) sets a fruit down upright where it is told."""
+    operator = WireSceneOperator(driver)
+    operator.remove_objects()
+    name = operator.place_fruit(FruitRequest(size_m=0.06), (0.55, 0.3, 0.9))
+    driver.scene_request("move_fruit", name=name, xy_m=[0.62, -0.18])
+    seen = {d.name: d for d in driver.detect()}
+    assert np.allclose(seen[name].position_m[:2], (0.62, -0.18), atol=0.01)
+    with pytest.raises(SkillsConfigError, match="move_fruit.*no_such_fruit"):
+        driver.scene_request("move_fruit", name="no_such_fruit", xy_m=[0.6, 0.0])
+    operator.remove_objects()
 
 
 def test_malformed_messages_are_counted_and_nothing_crashes(driver: ZenohDriver, served: Served) -> None:
