@@ -25,8 +25,10 @@ Numerical choices (see the module docstrings' notes in the report / ``docs/fidel
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -203,6 +205,34 @@ class _Workspace:
         self.mask = [np.empty((batch, fan_out), dtype=bool) for _, fan_out in shapes]
 
 
+@functools.cache
+def exact_kernel_agrees(layer_sizes: tuple[int, ...]) -> bool:
+    """Whether :mod:`architecture.exact_kernel` can run networks of ``layer_sizes`` and gives the numpy loop's bits
+    on this machine: checked once per process on two small training calls (37 points, and 101 points, whose
+    epochs end in a one-sample batch), compared byte for byte. A mismatch warns and keeps the numpy loop."""
+    from architecture import exact_kernel
+
+    if not exact_kernel.supports(layer_sizes):
+        return False
+    config = ClassifierConfig(layer_sizes=layer_sizes, epochs=2)
+    rng = np.random.default_rng(20261221)
+    banks = [ClassifierBank(config, 1, "numpy", compile_numpy_kernel=False),
+             ClassifierBank(config, 1, "numpy", compile_numpy_kernel=False)]
+    banks[1]._exact = True  # the probe itself: compiled without asking this function
+    rngs = [np.random.default_rng(7), np.random.default_rng(7)]
+    slots = [bank.allocate(r) for bank, r in zip(banks, rngs, strict=True)]
+    for n in (37, 101):
+        x = rng.uniform(size=(n, layer_sizes[0]))
+        labels = rng.uniform(size=n) < 0.4
+        for bank, slot, r in zip(banks, slots, rngs, strict=True):
+            bank.train(slot, x, labels, r)
+    if banks[0].slot_arrays(slots[0]).tobytes() != banks[1].slot_arrays(slots[1]).tobytes():
+        warnings.warn("the compiled numpy kernel does not reproduce the numpy loop's bits on this machine; "
+                      "training uses the (slower) numpy loop", RuntimeWarning, stacklevel=2)
+        return False
+    return True
+
+
 class ClassifierBank:
     """Weights, Adam state and step counts of many perceptual classifiers in stacked float32 arrays.
 
@@ -214,13 +244,17 @@ class ClassifierBank:
     FORMAT = "emdb.classifier_bank.v1"
 
     def __init__(self, config: ClassifierConfig | None = None, initial_capacity: int = 32,
-                 training_kernel: str = DEFAULT_TRAINING_KERNEL) -> None:
+                 training_kernel: str = DEFAULT_TRAINING_KERNEL, compile_numpy_kernel: bool = True) -> None:
         runtime.configure_torch()
         _CHECK.integer("initial_capacity", initial_capacity, 1)
         _CHECK.choice("training_kernel", training_kernel, TRAINING_KERNELS)
         self.config = config if config is not None else ClassifierConfig()
         self.training_kernel = training_kernel
         """Which kernel :meth:`train` runs: ``"compiled"`` or ``"numpy"`` (see :data:`TRAINING_KERNELS`)."""
+        self._exact: bool | None = None if compile_numpy_kernel else False
+        """Whether the numpy kernel runs as :mod:`architecture.exact_kernel` (the same bits, compiled): decided on
+        the first training call by :func:`exact_kernel_agrees` unless ``compile_numpy_kernel`` is False."""
+        self._adam_table: Any = None
         self._sizes = np.array(self.config.layer_sizes, dtype=np.int64)
         self._layout = _LayerLayout(self.config.layer_sizes)
         self._n = 0
@@ -484,8 +518,48 @@ class ClassifierBank:
         batch_start = (position // batch) * batch
         batch_len = np.minimum(batch_start + batch, n) - batch_start
         c_all = w_all / batch_len.astype(np.float32)[None, :, None]  # weight / size of the sample's batch
+        if self._exact is None:
+            self._exact = exact_kernel_agrees(self.config.layer_sizes)
+        if self._exact and n > 1 and batch > 1:
+            return self._fit_exact(slot, x_all, y_all, c_all, x32, y)
         with np.errstate(over="ignore"):
             return self._fit(slot, x_all, y_all, c_all, x32, y)
+
+    def _fit_exact(self, slot: int, x_all: FloatArray, y_all: FloatArray, c_all: FloatArray, x32: FloatArray,
+                   y: FloatArray) -> int:
+        """The epochs of :meth:`_fit` in :func:`architecture.exact_kernel.fit_epochs` (the same bits): one call for
+        all epochs, or one per epoch when an epoch ends in a one-sample batch (run here by :meth:`_gradient`, as
+        :meth:`_fit` does) or with ``early_stopping`` (tested here after each epoch)."""
+        from architecture import exact_kernel
+
+        cfg = self.config
+        n, batch = x32.shape[0], cfg.batch_size
+        lone = n % batch == 1
+        if self._adam_table is None:
+            self._adam_table = exact_kernel.AdamTable(cfg.learning_rate, cfg.beta1, cfg.beta2)
+        table = self._adam_table
+        table.cover(int(self._steps[slot]) + cfg.epochs * -(-n // batch))
+        x_ones = np.ones((*x_all.shape[:2], x_all.shape[2] + 1), dtype=np.float32)
+        x_ones[..., :-1] = x_all
+        row, m, v = self._params[slot], self._adam_m[slot], self._adam_v[slot]
+        kernels, biases = self._layout.row_views(row)
+        hyper = (np.float32(1.0 - cfg.beta1), np.float32(cfg.beta2), np.float32(1.0 - cfg.beta2),
+                 np.float32(cfg.eps))
+        per_epoch = lone or cfg.early_stopping
+        segments = [(e, e + 1) for e in range(cfg.epochs)] if per_epoch else [(0, cfg.epochs)]
+        epochs_run = 0
+        for start, stop in segments:
+            self._steps[slot] = exact_kernel.fit_epochs(
+                row, m, v, self._grad, x_ones, y_all, c_all, start, stop, n - 1 if lone else n, batch, self._sizes,
+                int(self._steps[slot]), table.bias_correction2_sqrt, table.step_size, *hyper)
+            if lone:
+                with np.errstate(over="ignore"):
+                    self._gradient(kernels, biases, x_all[start, n - 1:], y_all[start, n - 1:], c_all[start, n - 1:])
+                self._adam_step(slot)
+            epochs_run = stop
+            if cfg.early_stopping and not self._any_triggers(slot, x32, y):
+                break
+        return epochs_run
 
     def _fit(self, slot: int, x_all: FloatArray, y_all: FloatArray, c_all: FloatArray, x32: FloatArray,
              y: FloatArray) -> int:
