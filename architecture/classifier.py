@@ -10,7 +10,9 @@ backprop, Adam on one flat row per classifier, all classifiers stacked in one ar
 * :class:`ClassifierBank` holds every classifier's weights in one ``(capacity, n_params)`` float32 array. Row
   layout per layer: the Keras kernel ``(in, out)`` row-major, then the bias ``(out,)``. Its training runs either
   the numpy kernel of this module (:meth:`ClassifierBank._fit`, the default) or the compiled kernel
-  (:mod:`architecture.compiled_kernel`); both are checked against torch autograd + Adam in the tests.
+  (:mod:`architecture.compiled_kernel`); both are checked against torch autograd + Adam in the tests. The numpy
+  kernel itself runs compiled where it can (:mod:`architecture.exact_kernel`: the same float32 operations and
+  BLAS calls, so the same bits, about 1.7x faster), its numpy loop otherwise.
 
 Numerical choices (see the module docstrings' notes in the report / ``docs/fidelity.md``):
 
@@ -46,8 +48,9 @@ FloatArray = np.ndarray
 _CHECK = Validator(ClassifierConfigError)
 
 #: The training kernels of :meth:`ClassifierBank.train`: ``compiled`` (:mod:`architecture.compiled_kernel`, one
-#: numba loop per call, about 2.5x faster) and ``numpy`` (:meth:`ClassifierBank._fit`, the kernel whose results
-#: the earlier reproductions hold bit for bit). They agree within float32 rounding, not bit for bit.
+#: numba loop per call) and ``numpy`` (:meth:`ClassifierBank._fit`, the kernel whose results the earlier
+#: reproductions hold bit for bit, run by :mod:`architecture.exact_kernel` with the same bits where it can). They
+#: agree within float32 rounding, not bit for bit.
 TRAINING_KERNELS: tuple[str, ...] = ("compiled", "numpy")
 DEFAULT_TRAINING_KERNEL = "numpy"
 

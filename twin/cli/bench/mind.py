@@ -90,20 +90,27 @@ def bench_eval_one_point(n_classes: int = 40, repeats: int = 2000, seed: int = 0
                  repeats, 100, 1.0)
 
 
-def bench_train_call(n_points: int = 400, repeats: int = 25, seed: int = 0, kernel: str = "compiled") -> Timing:
+def bench_train_call(n_points: int = 400, repeats: int = 25, seed: int = 0, kernel: str = "numpy",
+                     numpy_loop: bool = False) -> Timing:
     """One full training call (``epochs`` epochs, batch 50) on ``n_points``, warm-started after 3 warm-ups.
 
-    ``kernel`` is the bank's training kernel; the budget applies to the compiled one, the numpy kernel (the
-    default) is timed for comparison.
+    ``kernel`` is the bank's training kernel. The numpy kernel (the default) runs compiled with its own bits
+    (:mod:`architecture.exact_kernel`) unless ``numpy_loop`` times its numpy loop instead; the budget applies to
+    the default and to the compiled kernel.
     """
     rng = np.random.default_rng(seed)
     store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(training_kernel=kernel), rng)
     cid = store.create()
     points, labels = _box_stream(rng, n_points)
     bank = store.bank
-    return _time(f"training call, {n_points} points, {bank.config.epochs} epochs, {kernel} kernel",
+    if numpy_loop:
+        bank._exact = False  # noqa: SLF001  (the reference loop, timed for comparison)
+        name = f"{kernel} kernel, numpy loop"
+    else:
+        name = f"{kernel} kernel" + (" (compiled, the same bits)" if kernel == "numpy" else "")
+    return _time(f"training call, {n_points} points, {bank.config.epochs} epochs, {name}",
                  lambda: bank.train(cid, points, labels, rng), repeats, 3,
-                 TRAIN_CALL_BUDGET_MS if kernel == "compiled" else None)
+                 None if numpy_loop else TRAIN_CALL_BUDGET_MS)
 
 
 def bench_containment(n_points: int = 4096, repeats: int = 50, seed: int = 0) -> Timing:
