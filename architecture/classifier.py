@@ -193,6 +193,14 @@ class _LayerLayout:
         return kernels, biases
 
 
+def _with_ones_column(x_all: FloatArray) -> FloatArray:
+    """``(epochs, N, in)`` inputs with a column of ones appended (``(epochs, N, in + 1)`` float32): the input of
+    the bias-fused first layer."""
+    x_ones = np.ones((*x_all.shape[:2], x_all.shape[2] + 1), dtype=np.float32)
+    x_ones[..., :-1] = x_all
+    return x_ones
+
+
 class _Workspace:
     """Preallocated activations and gradient buffers for one mini-batch size.
 
@@ -542,10 +550,8 @@ class ClassifierBank:
             self._adam_table = exact_kernel.AdamTable(cfg.learning_rate, cfg.beta1, cfg.beta2)
         table = self._adam_table
         table.cover(int(self._steps[slot]) + cfg.epochs * -(-n // batch))
-        x_ones = np.ones((*x_all.shape[:2], x_all.shape[2] + 1), dtype=np.float32)
-        x_ones[..., :-1] = x_all
+        x_ones = _with_ones_column(x_all)
         row, m, v = self._params[slot], self._adam_m[slot], self._adam_v[slot]
-        kernels, biases = self._layout.row_views(row)
         hyper = (np.float32(1.0 - cfg.beta1), np.float32(cfg.beta2), np.float32(1.0 - cfg.beta2),
                  np.float32(cfg.eps))
         per_epoch = lone or cfg.early_stopping
@@ -556,6 +562,7 @@ class ClassifierBank:
                 row, m, v, self._grad, x_ones, y_all, c_all, start, stop, n - 1 if lone else n, batch, self._sizes,
                 int(self._steps[slot]), table.bias_correction2_sqrt, table.step_size, *hyper)
             if lone:
+                kernels, biases = self._layout.row_views(row)
                 with np.errstate(over="ignore"):
                     self._gradient(kernels, biases, x_all[start, n - 1:], y_all[start, n - 1:], c_all[start, n - 1:])
                 self._adam_step(slot)
@@ -593,8 +600,7 @@ class ClassifierBank:
         batch = cfg.batch_size
         starts = [(start, min(start + batch, n)) for start in range(0, n, batch)]
         spaces = [self._workspace(stop - start) for start, stop in starts]
-        x_ones = np.ones((*x_all.shape[:2], x_all.shape[2] + 1), dtype=np.float32)
-        x_ones[..., :-1] = x_all
+        x_ones = _with_ones_column(x_all)
         row = self._params[slot]
         weights = self._layout.augmented_views(row)
         kernels, biases = self._layout.row_views(row)

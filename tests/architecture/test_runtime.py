@@ -62,11 +62,8 @@ def test_thread_counts_default_to_one_and_a_set_value_is_kept(tmp_path: Path,
 _CORENAME_SCRIPT = """
 from architecture.runtime import configure_process
 configure_process()
-import ctypes, glob, os, numpy
-library = ctypes.CDLL(glob.glob(os.path.join(os.path.dirname(numpy.__file__), "..", "numpy.libs",
-                                             "libscipy_openblas64_*"))[0])
-library.scipy_openblas_get_corename64_.restype = ctypes.c_char_p
-print(library.scipy_openblas_get_corename64_().decode())
+from architecture.exact_kernel import numpy_blas_core
+print(numpy_blas_core())
 """
 
 
