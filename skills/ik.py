@@ -143,9 +143,18 @@ def _seeds(chain: ChainModel, seed: Vector, target: IkTarget, settings: IkSettin
     return seeds
 
 
-#: A DLS attempt stops early when its error has not shrunk by this factor over :data:`STALL_ITERATIONS`.
+#: An attempt (DLS or pink) stops early when its error has not shrunk by this factor over
+#: :data:`STALL_ITERATIONS` iterations (``docs/fidelity.md``, "IK attempts that stall").
 STALL_FACTOR: Final[float] = 0.99
 STALL_ITERATIONS: Final[int] = 25
+
+
+def _stalled(history: list[float], position_error: Vector, axis_error: Vector) -> bool:
+    """Appends this iteration's error size (position m + axis sines) to ``history`` and says whether the attempt
+    stalled: the size is above :data:`STALL_FACTOR` times the size :data:`STALL_ITERATIONS` iterations ago."""
+    size = float(np.linalg.norm(position_error)) + float(np.linalg.norm(axis_error))
+    history.append(size)
+    return len(history) > STALL_ITERATIONS and size > STALL_FACTOR * history[-1 - STALL_ITERATIONS]
 
 
 def _dls_attempt(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSettings) -> tuple[Vector, int]:
@@ -161,9 +170,7 @@ def _dls_attempt(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSet
         position_error, axis_error, pose = _errors(chain, q, target)
         if _converged(position_error, axis_error, settings):
             return q, iteration
-        size = float(np.linalg.norm(position_error)) + float(np.linalg.norm(axis_error))
-        history.append(size)
-        if len(history) > STALL_ITERATIONS and size > STALL_FACTOR * history[-1 - STALL_ITERATIONS]:
+        if _stalled(history, position_error, axis_error):
             return q, iteration  # stalled: a restart or another candidate is the better use of the time
         jacobian = chain.frame_jacobian(q, target.frame)[:, columns]
         if target.approach_axis is None:
@@ -271,9 +278,12 @@ def _pink_attempt(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSe
                                     else [0.0, 1.0, 1.0] if target.second_axis is None else [1.0, 1.0, 1.0])
     frame_task.set_target(pin.SE3(rotation, np.asarray(target.position_m, dtype=np.float64)))  # type: ignore[attr-defined]
     tasks.posture.set_target(q.copy())  # type: ignore[attr-defined]
+    history: list[float] = []
     for iteration in range(1, settings.max_iterations + 1):
         position_error, axis_error, _ = _errors(chain, configuration.q, target)
         if _converged(position_error, axis_error, settings):
+            return np.array(configuration.q), iteration
+        if _stalled(history, position_error, axis_error):
             return np.array(configuration.q), iteration
         velocity = pink.solve_ik(configuration, [frame_task, tasks.posture], settings.pink_dt_s, solver="daqp",
                                  limits=tasks.limits, safety_break=False)

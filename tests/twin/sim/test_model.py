@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skills.ik import DOWN, IkTarget, solve_dls, solve_pink
+from skills.ik import DOWN, STALL_ITERATIONS, IkSettings, IkTarget, solve_dls, solve_pink
 from skills.kinematics import FINGERTIP_OFFSET_M, RobotKinematics, chain_joint_names
 from twin.sim.bullet import pb
 from twin.sim.config import TwinConfig
@@ -109,6 +109,18 @@ def test_ik_reports_an_unreachable_target_without_raising(urdf_path: Path, solve
     solution = solver(chain, np.zeros(8), IkTarget(np.array([1.6, -0.2, 0.8]), DOWN))  # type: ignore[operator]
     assert not solution.success
     assert solution.position_error_m > 0.2
+
+
+@pytest.mark.parametrize("solver", [solve_dls, solve_pink])
+def test_ik_attempts_on_an_unreachable_target_stop_when_they_stall(urdf_path: Path, solver: object) -> None:
+    chain = RobotKinematics.from_urdf(urdf_path).chains["right"]
+    settings = IkSettings()
+    solution = solver(chain, np.zeros(8), IkTarget(np.array([1.6, -0.2, 0.8]), DOWN), settings)  # type: ignore[operator]
+    attempts = settings.restarts + 1
+    # Without the stall rule every attempt runs to max_iterations; an arm stretched towards a point 1.6 m away
+    # stops improving within a few iterations, so each attempt ends at most a stall window after that.
+    assert solution.iterations < attempts * settings.max_iterations / 2
+    assert solution.iterations > attempts * STALL_ITERATIONS
 
 
 def test_gui_without_a_display_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
