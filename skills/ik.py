@@ -7,6 +7,7 @@ Both are pure functions of a chain, a seed configuration and an :class:`IkTarget
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Final, Literal, Protocol
@@ -123,13 +124,20 @@ def _errors(chain: ChainModel, q: Vector, target: IkTarget) -> tuple[Vector, Vec
     return position_error, np.concatenate([axis_error, _cross(rotation[:, 1], target.second_axis)]), pose
 
 
+def _norm(vector: Vector) -> float:
+    """Euclidean norm of a 1-D vector, the same bits as ``np.linalg.norm`` (which is ``sqrt(x.dot(x))`` there)."""
+    return math.sqrt(float(vector.dot(vector)))
+
+
 def _axis_angle(axis_error: Vector) -> float:
-    return max(float(np.arcsin(min(1.0, float(np.linalg.norm(part))))) for part in axis_error.reshape(-1, 3))
+    return max(float(np.arcsin(min(1.0, _norm(axis_error[start:start + 3]))))
+               for start in range(0, len(axis_error), 3))
 
 
-def _converged(position_error: Vector, axis_error: Vector, settings: IkSettings) -> bool:
-    return (float(np.linalg.norm(position_error)) < settings.position_tolerance_m
-            and _axis_angle(axis_error) < settings.axis_tolerance_rad)
+def _converged(position_error: Vector, axis_error: Vector, settings: IkSettings,
+               position_norm_m: float | None = None) -> bool:
+    position_norm = _norm(position_error) if position_norm_m is None else position_norm_m
+    return position_norm < settings.position_tolerance_m and _axis_angle(axis_error) < settings.axis_tolerance_rad
 
 
 def _seeds(chain: ChainModel, seed: Vector, target: IkTarget, settings: IkSettings) -> list[Vector]:
@@ -149,10 +157,11 @@ STALL_FACTOR: Final[float] = 0.99
 STALL_ITERATIONS: Final[int] = 25
 
 
-def _stalled(history: list[float], position_error: Vector, axis_error: Vector) -> bool:
+def _stalled(history: list[float], position_error: Vector, axis_error: Vector,
+             position_norm_m: float | None = None) -> bool:
     """Appends this iteration's error size (position m + axis sines) to ``history`` and says whether the attempt
     stalled: the size is above :data:`STALL_FACTOR` times the size :data:`STALL_ITERATIONS` iterations ago."""
-    size = float(np.linalg.norm(position_error)) + float(np.linalg.norm(axis_error))
+    size = (_norm(position_error) if position_norm_m is None else position_norm_m) + _norm(axis_error)
     history.append(size)
     return len(history) > STALL_ITERATIONS and size > STALL_FACTOR * history[-1 - STALL_ITERATIONS]
 
@@ -165,29 +174,31 @@ def _dls_attempt(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSet
         weights[0] = settings.torso_weight
     n_rows = 3 if target.approach_axis is None else 6 if target.second_axis is None else 9
     damping = settings.damping * np.eye(n_rows)
+    rows = np.empty((n_rows, n_columns))
+    error = np.empty(n_rows)
     history: list[float] = []
     for iteration in range(1, settings.max_iterations + 1):
         position_error, axis_error, pose = _errors(chain, q, target)
-        if _converged(position_error, axis_error, settings):
+        position_norm = _norm(position_error)
+        if _converged(position_error, axis_error, settings, position_norm):
             return q, iteration
-        if _stalled(history, position_error, axis_error):
+        if _stalled(history, position_error, axis_error, position_norm):
             return q, iteration  # stalled: a restart or another candidate is the better use of the time
         jacobian = chain.frame_jacobian(q, target.frame)[:, columns]
-        if target.approach_axis is None:
-            rows, error = jacobian[:3], position_error
-        else:
-            blocks = [jacobian[:3]]
+        rows[:3] = jacobian[:3]
+        error[:3] = position_error
+        if n_rows > 3:
             angular = jacobian[3:]
-            for column in range(len(axis_error) // 3):
-                axis = pose.rotation[:, column]
-                blocks.append(angular - np.outer(axis, axis @ angular))  # (I - a a^T) J: roll about a free
-            rows = np.vstack(blocks)
-            error = np.concatenate([position_error, axis_error])
+            rotation = pose.rotation
+            for block in range(1, n_rows // 3):
+                axis = rotation[:, block - 1]
+                rows[3 * block:3 * block + 3] = angular - axis[:, None] * (axis @ angular)  # (I - a a^T) J: roll free
+            error[3:] = axis_error
         weighted = rows * weights
         step = weights * (weighted.T @ np.linalg.solve(weighted @ weighted.T + damping, error))
         q = q.copy()
         q[columns] += step
-        q = np.clip(q, chain.lower, chain.upper)
+        np.clip(q, chain.lower, chain.upper, out=q)
     return q, settings.max_iterations
 
 

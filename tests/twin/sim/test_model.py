@@ -8,7 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from skills.ik import DOWN, STALL_ITERATIONS, IkSettings, IkTarget, solve_dls, solve_pink
+from skills.ik import DOWN, STALL_ITERATIONS, IkSettings, IkTarget, _norm, solve_dls, solve_pink
 from skills.kinematics import FINGERTIP_OFFSET_M, RobotKinematics, chain_joint_names
 from twin.sim.bullet import pb
 from twin.sim.config import TwinConfig
@@ -143,3 +143,11 @@ def test_twin_config_names_bad_fields() -> None:
         TwinLayout(collection_distance_m=(0.9, 0.5))
     with pytest.raises(ValueError, match="motion.carry_height_m"):
         MotionConfig(carry_height_m=-1.0)
+
+
+def test_ik_norm_has_the_bits_of_numpys_norm() -> None:
+    # The DLS loop's own norm must round as np.linalg.norm does, so the solver's results stay what they were.
+    generator = np.random.default_rng(3)
+    for size in (3, 6, 9):
+        for vector in generator.normal(scale=generator.uniform(1e-6, 10.0), size=(2000, size)):
+            assert _norm(vector) == float(np.linalg.norm(vector))
