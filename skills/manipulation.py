@@ -21,6 +21,7 @@ from skills.hand import grasp_palm_position_m
 from skills.ik import DOWN, square_to
 from skills.kinematics import Side, Vector
 from skills.motion import FINGER_TURNS_RAD, chain_q, lift, move_chain, outward, plan_palm, plan_pose_path, solve, turned
+from skills.plan_memo import PlanMemo
 
 #: Up in the robot base frame.
 UP: Final[Vector] = np.array([0.0, 0.0, 1.0])
@@ -117,6 +118,7 @@ def grasp_path(context: SkillContext, side: Side, target: Detection, fruits: Seq
     """
     motion = context.motion
     last = "no grasp pose"
+    memo = PlanMemo()  # the fallback pass repeats the first pass's solves and checks up to each failure
     for use_fallback in (False, True) if fallback else (False,):
         for normal, fingers in grasp_frames(tuple(float(v) for v in target.position_m)):
             palm = grasp_palm_position_m(target, normal, motion.grasp_gap_m)
@@ -127,7 +129,7 @@ def grasp_path(context: SkillContext, side: Side, target: Detection, fruits: Seq
             for waypoints in ([(tuple(above), ()), *descent], descent):
                 try:  # the lift after the grasp is planned too (then not moved: lift() does it), so it is clear
                     return plan_pose_path(context, side, [*waypoints, raised], normal, fingers,
-                                          fallback=use_fallback)[:-1]
+                                          fallback=use_fallback, memo=memo)[:-1]
                 except SkillFailure as failure:
                     last = str(failure)
         if context.fallback_solver is None:

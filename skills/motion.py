@@ -16,8 +16,9 @@ from typing import Final
 import numpy as np
 
 from skills.base import SkillContext, SkillFailure
-from skills.ik import DOWN, IkTarget
+from skills.ik import DOWN, IkSolution, IkSolver, IkTarget
 from skills.kinematics import HandFrame, Side, Vector, chain_joint_names
+from skills.plan_memo import PlanMemo, solve_key
 from skills.trajectory import straight_trajectory
 
 #: Fractions of a joint path at which the collision check samples it.
@@ -77,13 +78,21 @@ def solve(context: SkillContext, side: Side, position_m: Sequence[float], axis: 
 
 
 def _solve(context: SkillContext, side: Side, position_m: Sequence[float], axis: Vector | None, lock_torso: bool,
-           seed: Vector | None, frame: HandFrame, fingers: Vector | None, use_fallback: bool = True) -> Vector:
+           seed: Vector | None, frame: HandFrame, fingers: Vector | None, use_fallback: bool = True,
+           memo: PlanMemo | None = None) -> Vector:
     chain = context.kinematics.chains[side]
     start = chain_q(context, side) if seed is None else seed
     target = IkTarget(np.asarray(position_m, dtype=np.float64), axis, lock_torso, frame, fingers)
-    solution = context.solver(chain, start, target, context.ik_settings)
+
+    def solved(solver: IkSolver) -> IkSolution:
+        if memo is None:
+            return solver(chain, start, target, context.ik_settings)
+        return memo.solve(solve_key(solver, side, start, target),
+                          lambda: solver(chain, start, target, context.ik_settings))
+
+    solution = solved(context.solver)
     if not solution.success and use_fallback and context.fallback_solver is not None:
-        fallback = context.fallback_solver(chain, start, target, context.ik_settings)
+        fallback = solved(context.fallback_solver)
         solution = fallback if fallback.success else solution
     if not solution.success:
         where = ", ".join(f"{v:.3f}" for v in target.position_m)
@@ -102,8 +111,12 @@ def turned(direction: Vector, angle_rad: float) -> Vector:
     return np.array([c * direction[0] - s * direction[1], s * direction[0] + c * direction[1], direction[2]])
 
 
-def path_collision(context: SkillContext, side: Side, start: Vector, goal: Vector, allowed: Sequence[str]) -> str:
-    """The first collision along the straight joint line from ``start`` to ``goal`` at :data:`PATH_SAMPLES`, or ""."""
+def path_collision(context: SkillContext, side: Side, start: Vector, goal: Vector, allowed: Sequence[str],
+                   memo: PlanMemo | None = None) -> str:
+    """The first collision along the straight joint line from ``start`` to ``goal`` at :data:`PATH_SAMPLES`, or ""
+    (from ``memo`` when it has checked this path)."""
+    if memo is not None:
+        return memo.path(side, start, goal, allowed, lambda: path_collision(context, side, start, goal, allowed))
     names = chain_joint_names(side)
     for fraction in PATH_SAMPLES:
         hit = context.driver.check_collision(names, start + (goal - start) * fraction, allowed)
@@ -151,11 +164,12 @@ def plan_palm_pair(context: SkillContext, side: Side, position_m: Sequence[float
 
 def plan_pose_path(context: SkillContext, side: Side, waypoints: Sequence[tuple[Sequence[float], Sequence[str]]],
                    axis: Vector, fingers: Vector | None, lock_torso: bool = False,
-                   fallback: bool = True) -> list[Vector]:
+                   fallback: bool = True, memo: PlanMemo | None = None) -> list[Vector]:
     """Configurations putting the palm on each waypoint's position in turn (normal ``axis``; fingers along
     ``fingers`` at the first, then kept), each reached on a straight joint path from the one before (the first
     from the measured joints) that is clear of everything but that waypoint's allowed objects. Without
-    ``fallback`` only the context's first IK solver is tried (a quick screen of many candidates).
+    ``fallback`` only the context's first IK solver is tried (a quick screen of many candidates). With ``memo``,
+    solves and path checks it has recorded are not repeated (see :mod:`skills.plan_memo`).
 
     Raises:
         SkillFailure: a pose is unreachable or a path collides.
@@ -166,8 +180,8 @@ def plan_pose_path(context: SkillContext, side: Side, waypoints: Sequence[tuple[
     for index, (position_m, allowed) in enumerate(waypoints):
         seed = None if index == 0 else previous
         along = fingers if index == 0 else chain.palm_pose(previous).rotation[:, 1]
-        q = _solve(context, side, position_m, axis, lock_torso, seed, "palm", along, fallback)
-        hit = path_collision(context, side, previous, q, allowed)
+        q = _solve(context, side, position_m, axis, lock_torso, seed, "palm", along, fallback, memo)
+        hit = path_collision(context, side, previous, q, allowed, memo)
         if hit:
             raise SkillFailure(f"{side} arm {'move' if index == 0 else 'descent'} rejected: {hit}")
         path.append(q)

@@ -2,22 +2,28 @@
 
 from __future__ import annotations
 
+import collections
+import dataclasses
 from collections.abc import Iterator
 
 import numpy as np
 import pytest
 
-from skills.base import SkillContext, SkillResult
+from skills.base import SkillContext, SkillFailure, SkillResult
 from skills.config import MotionConfig
 from skills.fake_driver import FakeOperator, KinematicDriver
 from skills.handover import ChangeHands
+from skills.ik import IkSettings, IkSolution, IkSolver, IkTarget, solve_dls, solve_pink
 from skills.interaction import AskNicely, PressButton
-from skills.kinematics import Side
+from skills.kinematics import ChainModel, Side, Vector
+from skills.manipulation import grasp_path
 from skills.operator import FruitRequest
 from skills.pick_place import PickFruit, PlaceFruit, SortFruit, TestFruit
+from skills.plan_memo import solve_key
 
 TABLE_Z = 0.75
 SPOTS: dict[Side, tuple[float, float]] = {"left": (0.42, 0.07), "right": (0.42, -0.07)}
+IK_SETTINGS = IkSettings()
 
 
 @pytest.fixture(scope="module")
@@ -112,3 +118,24 @@ def test_an_unreachable_fruit_is_an_ordinary_failure(
     result = PickFruit(name, "left").run(context)
     assert not result.success and result.reason
     assert driver.held_object("left") is None
+
+
+def test_a_failed_grasp_plan_computes_each_solve_once(
+        scene: tuple[KinematicDriver, FakeOperator, SkillContext]) -> None:
+    driver, operator, context = scene
+    name = _fruit(operator, (1.05, 0.6))  # beyond reach: both passes of the plan try every grasp frame
+    computed: collections.Counter[tuple[object, ...]] = collections.Counter()
+
+    def counting(solver: IkSolver) -> IkSolver:
+        def solve(chain: ChainModel, seed: Vector, target: IkTarget, settings: IkSettings = IK_SETTINGS) -> IkSolution:
+            computed[solve_key(solver, chain.side, seed, target)] += 1
+            return solver(chain, seed, target, settings)
+        return solve
+
+    planning = dataclasses.replace(context, solver=counting(solve_dls), fallback_solver=counting(solve_pink))
+    target = next(d for d in driver.detect() if d.name == name)
+    with pytest.raises(SkillFailure):
+        grasp_path(planning, "left", target, (name,))
+    by_solver = collections.Counter(key[0] for key in computed)
+    assert by_solver[solve_dls] > 20 and by_solver[solve_pink] > 0  # the fallback pass ran
+    assert max(computed.values()) == 1  # its first-solver solves came from the first pass's memo

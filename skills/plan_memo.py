@@ -1,0 +1,62 @@
+"""A memo of the pure calls of one plan: IK solves and path collision checks while nothing moves.
+
+A grasp plan tries every grasp frame with the first IK solver, then again with the fallback solver after it
+(:func:`skills.manipulation.grasp_path`); its second pass repeats the first pass's solves and path checks up to
+each first-solver failure. Both are pure functions of their inputs while the plan moves nothing (the solvers of
+:mod:`skills.ik` are deterministic, a path check poses the robot and restores it), so within one plan a repeated
+call returns the recorded result: the same answer, without the second computation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+
+from skills.ik import IkSolution, IkSolver, IkTarget
+from skills.kinematics import Side, Vector
+
+SolveKey = tuple[object, ...]
+PathKey = tuple[Side, bytes, bytes, tuple[str, ...]]
+
+
+def _bytes(vector: Vector | None) -> bytes | None:
+    return None if vector is None else vector.tobytes()
+
+
+def solve_key(solver: IkSolver, side: Side, start: Vector, target: IkTarget) -> SolveKey:
+    """The memo key of one IK solve: the solver, the arm, the start configuration's bits and the target's."""
+    return (solver, side, start.tobytes(), target.position_m.tobytes(), _bytes(target.approach_axis),
+            target.lock_torso, target.frame, _bytes(target.second_axis))
+
+
+@dataclass
+class PlanMemo:
+    """Recorded results of one plan's IK solves and path checks (valid only while nothing moves).
+
+    Attributes:
+        solutions: IK solutions by :func:`solve_key`.
+        paths: first collision ("" = clear) by arm, start bits, goal bits and allowed objects.
+        hits: how many calls were answered from the memo.
+    """
+
+    solutions: dict[SolveKey, IkSolution] = field(default_factory=dict)
+    paths: dict[PathKey, str] = field(default_factory=dict)
+    hits: int = 0
+
+    def solve(self, key: SolveKey, compute: Callable[[], IkSolution]) -> IkSolution:
+        """The recorded solution for ``key``, or ``compute()`` recorded."""
+        if key in self.solutions:
+            self.hits += 1
+            return self.solutions[key]
+        solution = self.solutions[key] = compute()
+        return solution
+
+    def path(self, side: Side, start: Vector, goal: Vector, allowed: Sequence[str],
+             compute: Callable[[], str]) -> str:
+        """The recorded first collision of the path from ``start`` to ``goal``, or ``compute()`` recorded."""
+        key = (side, start.tobytes(), goal.tobytes(), tuple(allowed))
+        if key in self.paths:
+            self.hits += 1
+            return self.paths[key]
+        hit = self.paths[key] = compute()
+        return hit
