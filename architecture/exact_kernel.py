@@ -22,9 +22,7 @@ the BLAS symbols by name).
 from __future__ import annotations
 
 import ctypes
-import glob
 import math
-import os
 from collections.abc import Callable
 from typing import Any, TypeVar, cast
 
@@ -36,6 +34,7 @@ from numba.core.types import ExternalFunction
 from numba.extending import intrinsic
 
 from architecture.adam_update import _compiled as _adam_update
+from architecture.numeric_provenance import numpy_blas_library
 
 _F = TypeVar("_F", bound=Callable[..., Any])
 
@@ -51,27 +50,6 @@ _sgemv: Any = ExternalFunction(SGEMV_SYMBOL, types.void(
     types.int64, types.float32, types.voidptr, types.int64))
 
 _bound: bool | None = None
-
-
-def numpy_blas_library() -> str:
-    """Path of the OpenBLAS library numpy's wheel bundles (``numpy.libs/libscipy_openblas64_*.so``), or ``""``."""
-    folder = os.path.join(os.path.dirname(os.path.dirname(np.__file__)), "numpy.libs")
-    found = sorted(glob.glob(os.path.join(folder, "libscipy_openblas64_*.so")))
-    return found[0] if found else ""
-
-
-def numpy_blas_core() -> str:
-    """The CPU kernel numpy's OpenBLAS runs on in this process (``"SkylakeX"``, ``"Haswell"``...), or ``""``.
-
-    The numpy kernel's float32 results depend on it: the documented reproductions ran on ``SkylakeX``."""
-    path = numpy_blas_library()
-    if not path:
-        return ""
-    library = ctypes.CDLL(path)
-    if not hasattr(library, "scipy_openblas_get_corename64_"):
-        return ""
-    library.scipy_openblas_get_corename64_.restype = ctypes.c_char_p
-    return cast(bytes, library.scipy_openblas_get_corename64_()).decode()
 
 
 def bind() -> bool:

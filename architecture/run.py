@@ -38,6 +38,7 @@ from architecture.errors import ArchitectureConfigError, RunFolderMissingError
 from architecture.events import IterationRecord, RunObserver, RunStart, TrialRecord
 from architecture.goals import Goal
 from architecture.nodes import CNode, PNode, Policy
+from architecture.numeric_provenance import record_resume, record_start
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
 from architecture.run_files import (
     CHECKPOINT_FILE,
@@ -370,6 +371,7 @@ def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = 
     run_dir.mkdir(parents=True, exist_ok=True)
     (run_dir / DONE_FILE).unlink(missing_ok=True)
     (run_dir / CONFIG_FILE).write_text(json.dumps(config.to_dict(), indent=1))
+    record_start(run_dir)
     agent.start(world)
     files = _RunFiles(run_dir, None)
     writer = CheckpointWriter(run_dir / MEMORY_DIR, resume=False,
@@ -410,6 +412,7 @@ def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserve
             (folder / CONFIG_FILE).write_text(json.dumps(data, indent=1))
             (folder / DONE_FILE).unlink(missing_ok=True)
     config = RunConfig.from_dict(data, out_dir=str(folder), stop_after_iterations=stop_after_iterations)
+    record_resume(folder)
     rng = rng if rng is not None else run_rng(config.seed)
     agent = _make_agent(config, rng)
     load_memory_into(agent, memory, with_loop=True)

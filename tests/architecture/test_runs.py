@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 import json
+import logging
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from architecture.checkpoint import read_loop
 from architecture.config import CONDITION_NAMES, builtin_condition, load_condition
 from architecture.errors import ArchitectureConfigError
+from architecture.numeric_provenance import PROVENANCE_FILE, blas_cores_of, current_provenance, read_provenance
 from architecture.run import RunConfig, resume, run, run_rng
 from twin.env.factory import make_world
 from twin.world.config import StageConfig, WorldConfig
@@ -138,3 +141,26 @@ def test_run_command(tmp_path: Path) -> None:
     out = tmp_path / "cli"
     result = run_command(RunCommandConfig(condition="baseline", seed=0, trials=2, out=str(out), progress=False))
     assert result.done and json.loads((out / "config.json").read_text())["condition"] == "baseline"
+
+
+def test_a_run_records_its_numeric_setting_and_a_resume_elsewhere_warns(
+        tmp_path: Path, caplog: pytest.LogCaptureFixture) -> None:
+    folder = tmp_path / "run"
+    _run(folder, "baseline", seed=3, trials=6, stop_after_iterations=5)
+    recorded = read_provenance(folder)
+    assert recorded["started"] == current_provenance() and recorded["resumed"] == []
+    assert recorded["started"]["numpy"] == np.__version__
+    rng = run_rng(3)
+    with caplog.at_level(logging.WARNING, logger="emdb.provenance"):
+        resume(folder, make_world("discrete", SHORT, rng), rng=rng, stop_after_iterations=10)
+    assert not caplog.records  # the same machine: nothing to say
+    # As if the run had been started on a CPU whose OpenBLAS runs another kernel:
+    data = read_provenance(folder)
+    data["started"]["blas_core"] = "Zen-from-elsewhere"
+    (folder / PROVENANCE_FILE).write_text(json.dumps(data))
+    rng = run_rng(3)
+    with caplog.at_level(logging.WARNING, logger="emdb.provenance"):
+        assert resume(folder, make_world("discrete", SHORT, rng), rng=rng).done
+    assert "blas_core: Zen-from-elsewhere ->" in caplog.text and "may round differently" in caplog.text
+    assert len(read_provenance(folder)["resumed"]) == 2
+    assert blas_cores_of([folder, tmp_path / "no-record"]) == {"Zen-from-elsewhere": 1, "unknown": 1}

@@ -62,7 +62,7 @@ def test_thread_counts_default_to_one_and_a_set_value_is_kept(tmp_path: Path,
 _CORENAME_SCRIPT = """
 from architecture.runtime import configure_process
 configure_process()
-from architecture.exact_kernel import numpy_blas_core
+from architecture.numeric_provenance import numpy_blas_core
 print(numpy_blas_core())
 """
 

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from architecture.classifier import ClassifierBank, ClassifierConfig
-from architecture.exact_kernel import numpy_blas_core
+from architecture.numeric_provenance import numpy_blas_core
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
 
 

@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from architecture.numeric_provenance import blas_cores_of
 from twin.experiment.decline import decline_findings, decline_markdown
 from twin.experiment.figures.activation_areas import (
     AreaSeries,
@@ -358,7 +359,8 @@ def analyse(runs: Sequence[RunResult], out_dir: Path, trials: int, config: Analy
         sections.append(("Why top-down only gets worse after trial ~350", decline_section(grouped)))
     checks = level_checks(summaries, config)
     checks += link_checks(full_goals, summaries["full"].representative_seed if "full" in summaries else None)
-    extra = {"trials_analysed": trials, "stage_boundary_trials": list(boundaries)}
+    extra = {"trials_analysed": trials, "stage_boundary_trials": list(boundaries),
+             "blas_cores": blas_cores_of([run.run_dir for run in runs])}
     files["summary"] = write_summary_json(out_dir / SUMMARY_FILE, summary_dict(summaries, checks, config, extra))
     files["report"] = out_dir / REPORT_FILE
     files["report"].write_text(render_report(summaries, checks, config, sections))

@@ -1,0 +1,122 @@
+"""What a run's numbers depend on beyond its seed: the BLAS kernel, the numeric libraries, the CPU.
+
+The numpy kernel's float32 results depend on the CPU kernel numpy's OpenBLAS runs (``docs/fidelity.md``, "The BLAS
+kernel"): same seed, same output holds per BLAS kernel, not across machines. A run therefore records where it was
+made (``provenance.json`` in its folder) and a resume on a machine whose BLAS kernel differs says so. No heavy
+imports: this module loads neither torch nor numba.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import json
+import logging
+import os
+import platform
+from collections.abc import Sequence
+from importlib import metadata
+from pathlib import Path
+from typing import Any, Final, cast
+
+import numpy as np
+
+LOG = logging.getLogger("emdb.provenance")
+PROVENANCE_FILE: Final = "provenance.json"
+#: The fields whose difference can change a run's bits (the rest are informative).
+BIT_FIELDS: Final[tuple[str, ...]] = ("blas_core", "numpy", "torch")
+
+
+def numpy_blas_library() -> str:
+    """Path of the OpenBLAS library numpy's wheel bundles (``numpy.libs/libscipy_openblas64_*.so``), or ``""``."""
+    folder = os.path.join(os.path.dirname(os.path.dirname(np.__file__)), "numpy.libs")
+    found = sorted(glob.glob(os.path.join(folder, "libscipy_openblas64_*.so")))
+    return found[0] if found else ""
+
+
+def numpy_blas_core() -> str:
+    """The CPU kernel numpy's OpenBLAS runs on in this process (``"SkylakeX"``, ``"Haswell"``...), or ``""``.
+
+    The numpy kernel's float32 results depend on it: the documented reproductions ran on ``SkylakeX``."""
+    path = numpy_blas_library()
+    if not path:
+        return ""
+    library = ctypes.CDLL(path)
+    if not hasattr(library, "scipy_openblas_get_corename64_"):
+        return ""
+    library.scipy_openblas_get_corename64_.restype = ctypes.c_char_p
+    return cast(bytes, library.scipy_openblas_get_corename64_()).decode()
+
+
+def _cpu_model() -> str:
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor()
+
+
+def _version(package: str) -> str:
+    try:
+        return metadata.version(package)
+    except metadata.PackageNotFoundError:
+        return ""
+
+
+def current_provenance() -> dict[str, str]:
+    """This process's numeric setting: BLAS kernel, library versions, CPU model and AVX-512 support, Python."""
+    flags = ""
+    try:
+        flags = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        pass
+    return {"blas_core": numpy_blas_core(), "numpy": np.__version__, "torch": _version("torch"),
+            "cpu": _cpu_model(), "avx512f": "yes" if " avx512f" in flags else "no",
+            "python": platform.python_version(), "machine": platform.machine()}
+
+
+def bit_differences(recorded: dict[str, Any], current: dict[str, str]) -> list[str]:
+    """The :data:`BIT_FIELDS` where ``current`` differs from ``recorded``, as ``"field: recorded -> current"``."""
+    return [f"{name}: {recorded.get(name, '')!s} -> {current.get(name, '')}" for name in BIT_FIELDS
+            if str(recorded.get(name, "")) != current.get(name, "")]
+
+
+def read_provenance(run_dir: Path) -> dict[str, Any]:
+    """The run's ``provenance.json`` (``started``, ``resumed``), or an unknown start for a run made before it."""
+    path = run_dir / PROVENANCE_FILE
+    if not path.is_file():
+        return {"started": {}, "resumed": []}
+    data: dict[str, Any] = json.loads(path.read_text())
+    return data
+
+
+def blas_cores_of(run_dirs: Sequence[Path]) -> dict[str, int]:
+    """How many of ``run_dirs`` were started on each BLAS kernel (``"unknown"``: no record)."""
+    counts: dict[str, int] = {}
+    for run_dir in run_dirs:
+        core = str(read_provenance(run_dir)["started"].get("blas_core", "")) or "unknown"
+        counts[core] = counts.get(core, 0) + 1
+    return dict(sorted(counts.items()))
+
+
+def record_start(run_dir: Path) -> None:
+    """Writes ``provenance.json`` for a run that starts now (any older one in the folder is replaced)."""
+    (run_dir / PROVENANCE_FILE).write_text(json.dumps({"started": current_provenance(), "resumed": []}, indent=1))
+
+
+def record_resume(run_dir: Path) -> list[str]:
+    """Appends this process to the run's ``provenance.json`` and returns the bit-relevant differences from where
+    the run started (logged as a warning: the resumed part may round differently, so it need not give the bytes
+    an uninterrupted run gives). A folder without the file (a run made before it existed) gets one with an
+    unknown start."""
+    data = read_provenance(run_dir)
+    current = current_provenance()
+    differences = bit_differences(data["started"], current) if data["started"] else []
+    data["resumed"].append(current)
+    (run_dir / PROVENANCE_FILE).write_text(json.dumps(data, indent=1))
+    if differences:
+        LOG.warning("%s was started with another numeric setting (%s): the resumed part may round differently "
+                    "from an uninterrupted run", run_dir, "; ".join(differences))
+    return differences
