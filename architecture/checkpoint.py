@@ -125,6 +125,14 @@ def _store_of(agent: Agent) -> PerceptualClassStore:
     return store
 
 
+def _unlink(path: str) -> None:
+    """Removes ``path`` if it exists."""
+    try:
+        os.unlink(path)
+    except FileNotFoundError:
+        pass
+
+
 def _fsync_path(path: Path) -> None:
     descriptor = os.open(path, os.O_RDONLY)
     try:
@@ -145,6 +153,7 @@ class CheckpointWriter:
 
     def __init__(self, folder: Path, *, resume: bool, config: CheckpointConfig | None = None) -> None:
         self.folder = folder
+        self._root = str(folder)  # file names joined as strings: pathlib's joins were 15 % of a checkpoint
         self.config = config if config is not None else CheckpointConfig()
         folder.mkdir(parents=True, exist_ok=True)
         (folder / BANK_DIR).mkdir(exist_ok=True)
@@ -166,6 +175,9 @@ class CheckpointWriter:
             self._sizes = [int(n) for n in classes["sizes"]]
             self._points_count = int(classes["points_count"])
             self._points_file = str(classes["points_file"])
+
+    def _path(self, name: str) -> str:
+        return os.path.join(self._root, name)
 
     @property
     def generation(self) -> int:
@@ -203,7 +215,7 @@ class CheckpointWriter:
             if slot < len(slots) and slots[slot].steps == steps:
                 continue
             name = f"{BANK_DIR}/slot{slot:05d}-{generation:08d}.npy"
-            with (self.folder / name).open("wb") as handle:
+            with open(self._path(name), "wb") as handle:
                 handle.write(self._slot_header(bank.config.n_params))
                 for row in bank.slot_views(slot):  # the (3, n_params) array of slot_arrays, without a copy
                     handle.write(row.data)
@@ -229,8 +241,8 @@ class CheckpointWriter:
                 chunk["cid"], chunk["positive"], chunk["x"] = cid, labels, points
                 chunks.append(chunk)
         count = self._points_count
-        path = self.folder / self._points_file
-        with path.open("r+b" if path.exists() else "wb") as handle:
+        path = self._path(self._points_file)
+        with open(path, "r+b" if os.path.exists(path) else "wb") as handle:
             handle.seek(count * dtype.itemsize)
             for chunk in chunks:
                 handle.write(chunk.tobytes())
@@ -273,7 +285,7 @@ class CheckpointWriter:
             "loop": {"agent": agent.state_dict(), **extra},
         }
         name = f"{MANIFEST_PREFIX}{generation:08d}.json"
-        with (self.folder / name).open("w") as handle:
+        with open(self._path(name), "w") as handle:
             head, _, tail = json.dumps(manifest, separators=_SEPARATORS).partition(f'"{_GRAPH_PLACEHOLDER}"')
             handle.write(head)
             handle.write(self._graph_json(agent.memory))
@@ -282,17 +294,17 @@ class CheckpointWriter:
                 handle.flush()
                 os.fsync(handle.fileno())
         fault_hook("manifest_written")
-        link = self.folder / (MANIFEST_FILE + ".tmp")
-        link.unlink(missing_ok=True)
-        link.symlink_to(name)
-        os.replace(link, self.folder / MANIFEST_FILE)
+        link = self._path(MANIFEST_FILE + ".tmp")
+        _unlink(link)
+        os.symlink(name, link)
+        os.replace(link, self._path(MANIFEST_FILE))
         if self.config.fsync:
             _fsync_path(self.folder)
         fault_hook("committed")
         self._generation, self._slots, self._sizes, self._points_count = generation, slots, sizes, points_count
         superseded.append(f"{MANIFEST_PREFIX}{generation - 1:08d}.json")
         for old_name in superseded:
-            (self.folder / old_name).unlink(missing_ok=True)
+            _unlink(self._path(old_name))
         if not self._swept:
             self._sweep()
             self._swept = True
