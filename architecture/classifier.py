@@ -33,7 +33,7 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -53,6 +53,10 @@ _CHECK = Validator(ClassifierConfigError)
 #: agree within float32 rounding, not bit for bit.
 TRAINING_KERNELS: tuple[str, ...] = ("compiled", "numpy")
 DEFAULT_TRAINING_KERNEL = "numpy"
+#: How the numpy kernel runs: ``auto`` compiled when :func:`exact_kernel_agrees` (else the loop), ``compiled``
+#: always (the probe itself), ``loop`` the numpy loop (the reference, timed by ``emdb bench``). Same bits in all.
+NumpyKernelMode = Literal["auto", "compiled", "loop"]
+NUMPY_KERNEL_MODES: tuple[str, ...] = ("auto", "compiled", "loop")
 
 
 @dataclass(frozen=True)
@@ -227,9 +231,8 @@ def exact_kernel_agrees(layer_sizes: tuple[int, ...]) -> bool:
         return False
     config = ClassifierConfig(layer_sizes=layer_sizes, epochs=2)
     rng = np.random.default_rng(20261221)
-    banks = [ClassifierBank(config, 1, "numpy", compile_numpy_kernel=False),
-             ClassifierBank(config, 1, "numpy", compile_numpy_kernel=False)]
-    banks[1]._exact = True  # the probe itself: compiled without asking this function
+    banks = [ClassifierBank(config, 1, "numpy", numpy_kernel="loop"),
+             ClassifierBank(config, 1, "numpy", numpy_kernel="compiled")]  # "compiled": not asking this function
     rngs = [np.random.default_rng(7), np.random.default_rng(7)]
     slots = [bank.allocate(r) for bank, r in zip(banks, rngs, strict=True)]
     for n in (37, 101):
@@ -254,17 +257,23 @@ class ClassifierBank:
 
     FORMAT = "emdb.classifier_bank.v1"
 
+    @property
+    def numpy_kernel_compiled(self) -> bool | None:
+        """Whether the numpy kernel runs compiled (True) or as the numpy loop (False); None until decided."""
+        return self._exact
+
     def __init__(self, config: ClassifierConfig | None = None, initial_capacity: int = 32,
-                 training_kernel: str = DEFAULT_TRAINING_KERNEL, compile_numpy_kernel: bool = True) -> None:
+                 training_kernel: str = DEFAULT_TRAINING_KERNEL, numpy_kernel: NumpyKernelMode = "auto") -> None:
         runtime.configure_torch()
         _CHECK.integer("initial_capacity", initial_capacity, 1)
         _CHECK.choice("training_kernel", training_kernel, TRAINING_KERNELS)
         self.config = config if config is not None else ClassifierConfig()
         self.training_kernel = training_kernel
         """Which kernel :meth:`train` runs: ``"compiled"`` or ``"numpy"`` (see :data:`TRAINING_KERNELS`)."""
-        self._exact: bool | None = None if compile_numpy_kernel else False
-        """Whether the numpy kernel runs as :mod:`architecture.exact_kernel` (the same bits, compiled): decided on
-        the first training call by :func:`exact_kernel_agrees` unless ``compile_numpy_kernel`` is False."""
+        _CHECK.choice("numpy_kernel", numpy_kernel, NUMPY_KERNEL_MODES)
+        self._exact: bool | None = {"auto": None, "compiled": True, "loop": False}[numpy_kernel]
+        """Whether the numpy kernel runs as :mod:`architecture.exact_kernel` (the same bits, compiled): with
+        ``numpy_kernel="auto"`` decided on the first training call by :func:`exact_kernel_agrees`."""
         self._adam_table: Any = None
         self._sizes = np.array(self.config.layer_sizes, dtype=np.int64)
         self._layout = _LayerLayout(self.config.layer_sizes)

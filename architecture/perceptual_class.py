@@ -26,7 +26,13 @@ from typing import Any
 
 import numpy as np
 
-from architecture.classifier import DEFAULT_TRAINING_KERNEL, TRAINING_KERNELS, ClassifierBank, ClassifierConfig
+from architecture.classifier import (
+    DEFAULT_TRAINING_KERNEL,
+    TRAINING_KERNELS,
+    ClassifierBank,
+    ClassifierConfig,
+    NumpyKernelMode,
+)
 from architecture.errors import ArchitectureError, ClassifierConfigError
 from architecture.validation import Validator
 
@@ -135,15 +141,18 @@ class PerceptualClassStore:
         bank_config: network and training schedule of every class.
         class_config: point rules and thresholds.
         rng: the run's generator (initial weights and training shuffles are drawn from it).
+        numpy_kernel: how the numpy training kernel runs (:data:`architecture.classifier.NumpyKernelMode`; the
+            same bits in every mode).
     """
 
     def __init__(self, bank_config: ClassifierConfig, class_config: PerceptualClassConfig,
-                 rng: np.random.Generator) -> None:
+                 rng: np.random.Generator, numpy_kernel: NumpyKernelMode = "auto") -> None:
         self.bank_config = bank_config
         self.class_config = class_config
         self._rng = rng
         self._dim = bank_config.layer_sizes[0]
-        self._bank = ClassifierBank(bank_config, training_kernel=class_config.training_kernel)
+        self._bank = ClassifierBank(bank_config, training_kernel=class_config.training_kernel,
+                                    numpy_kernel=numpy_kernel)
         self._buffers: list[_PointBuffer] = []
         self._has_points = np.zeros(32, dtype=bool)
         self._has_antipoints = np.zeros(32, dtype=bool)

@@ -19,7 +19,7 @@ def _box(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _pair(config: ClassifierConfig, seed: int) -> tuple[list[ClassifierBank], list[np.random.Generator], int]:
-    banks = [ClassifierBank(config, compile_numpy_kernel=False), ClassifierBank(config)]
+    banks = [ClassifierBank(config, numpy_kernel="loop"), ClassifierBank(config)]
     rngs = [np.random.default_rng(seed), np.random.default_rng(seed)]
     slots = {bank.allocate(rng) for bank, rng in zip(banks, rngs, strict=True)}
     assert slots == {0}
@@ -39,7 +39,7 @@ def test_compiled_numpy_kernel_gives_the_loops_bits(n: int) -> None:
             assert bank.train(slot, x, y, rng) == config.epochs
         assert banks[0].slot_arrays(slot).tobytes() == banks[1].slot_arrays(slot).tobytes()
     assert banks[0].steps(slot) == banks[1].steps(slot) == 3 * config.epochs * -(-n // config.batch_size)
-    assert banks[1]._exact is True and banks[0]._exact is False
+    assert banks[1].numpy_kernel_compiled is True and banks[0].numpy_kernel_compiled is False
 
 
 def test_other_shapes_and_early_stopping_keep_the_bits() -> None:
@@ -57,7 +57,7 @@ def test_a_one_unit_hidden_layer_keeps_the_numpy_loop() -> None:
     slot = bank.allocate(np.random.default_rng(0))
     x, y = _box(np.random.default_rng(1), 20)
     bank.train(slot, x, y, np.random.default_rng(2))
-    assert bank._exact is False
+    assert bank.numpy_kernel_compiled is False
 
 
 def test_exp_is_numpys_float32_exp() -> None:

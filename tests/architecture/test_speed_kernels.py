@@ -24,7 +24,7 @@ def test_fused_training_equals_one_train_step_per_batch_bitwise(n: int) -> None:
     OpenBLAS's SkylakeX kernel (AVX-512 CPUs, pinned by :mod:`architecture.runtime`), on which the documented
     reproductions ran; elsewhere the same values to float32 rounding."""
     cfg = ClassifierConfig(epochs=4)
-    fused = ClassifierBank(cfg, training_kernel="numpy", compile_numpy_kernel=False)
+    fused = ClassifierBank(cfg, training_kernel="numpy", numpy_kernel="loop")
     plain = ClassifierBank(cfg, training_kernel="numpy")
     rng = np.random.default_rng(n)
     data_rng = np.random.default_rng(100 + n)

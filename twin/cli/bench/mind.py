@@ -99,12 +99,12 @@ def bench_train_call(n_points: int = 400, repeats: int = 25, seed: int = 0, kern
     the default and to the compiled kernel.
     """
     rng = np.random.default_rng(seed)
-    store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(training_kernel=kernel), rng)
+    store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(training_kernel=kernel), rng,
+                                 numpy_kernel="loop" if numpy_loop else "auto")
     cid = store.create()
     points, labels = _box_stream(rng, n_points)
     bank = store.bank
     if numpy_loop:
-        bank._exact = False  # noqa: SLF001  (the reference loop, timed for comparison)
         name = f"{kernel} kernel, numpy loop"
     else:
         name = f"{kernel} kernel" + (" (compiled, the same bits)" if kernel == "numpy" else "")
