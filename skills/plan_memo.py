@@ -2,9 +2,11 @@
 
 A grasp plan tries every grasp frame with the first IK solver, then again with the fallback solver after it
 (:func:`skills.manipulation.grasp_path`); its second pass repeats the first pass's solves and path checks up to
-each first-solver failure. Both are pure functions of their inputs while the plan moves nothing (the solvers of
-:mod:`skills.ik` are deterministic, a path check poses the robot and restores it), so within one plan a repeated
-call returns the recorded result: the same answer, without the second computation.
+each first-solver failure. Both are meant to be pure functions of their inputs while the plan moves nothing (the
+solvers of :mod:`skills.ik` are deterministic, a path check poses the robot and restores it), so within one plan a
+repeated call returns the recorded result without the second computation. Measured: a twin run with the memo
+parts from one without it (seed 0, trial 194), so some solve still depends on what ran before it
+(``docs/body.md``, "Hidden state in planning").
 """
 
 from __future__ import annotations
