@@ -33,7 +33,7 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 import torch
@@ -56,7 +56,7 @@ DEFAULT_TRAINING_KERNEL = "numpy"
 #: How the numpy kernel runs: ``auto`` compiled when :func:`exact_kernel_agrees` (else the loop), ``compiled``
 #: always (the probe itself), ``loop`` the numpy loop (the reference, timed by ``emdb bench``). Same bits in all.
 NumpyKernelMode = Literal["auto", "compiled", "loop"]
-NUMPY_KERNEL_MODES: tuple[str, ...] = ("auto", "compiled", "loop")
+NUMPY_KERNEL_MODES: tuple[str, ...] = get_args(NumpyKernelMode)
 
 
 @dataclass(frozen=True)

@@ -48,13 +48,17 @@ def numpy_blas_core() -> str:
     return cast(bytes, library.scipy_openblas_get_corename64_()).decode()
 
 
-def _cpu_model() -> str:
+def _cpu_info() -> str:
     try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
+        return Path("/proc/cpuinfo").read_text()
     except OSError:
-        pass
+        return ""
+
+
+def _cpu_model(cpu_info: str) -> str:
+    for line in cpu_info.splitlines():
+        if line.startswith("model name"):
+            return line.split(":", 1)[1].strip()
     return platform.processor()
 
 
@@ -67,13 +71,9 @@ def _version(package: str) -> str:
 
 def current_provenance() -> dict[str, str]:
     """This process's numeric setting: BLAS kernel, library versions, CPU model and AVX-512 support, Python."""
-    flags = ""
-    try:
-        flags = Path("/proc/cpuinfo").read_text()
-    except OSError:
-        pass
+    cpu_info = _cpu_info()
     return {"blas_core": numpy_blas_core(), "numpy": np.__version__, "torch": _version("torch"),
-            "cpu": _cpu_model(), "avx512f": "yes" if " avx512f" in flags else "no",
+            "cpu": _cpu_model(cpu_info), "avx512f": "yes" if " avx512f" in cpu_info else "no",
             "python": platform.python_version(), "machine": platform.machine()}
 
 

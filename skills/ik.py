@@ -292,9 +292,9 @@ def _pink_attempt(chain: ChainModel, q: Vector, target: IkTarget, settings: IkSe
     history: list[float] = []
     for iteration in range(1, settings.max_iterations + 1):
         position_error, axis_error, _ = _errors(chain, configuration.q, target)
-        if _converged(position_error, axis_error, settings):
-            return np.array(configuration.q), iteration
-        if _stalled(history, position_error, axis_error):
+        position_norm = _norm(position_error)
+        if _converged(position_error, axis_error, settings, position_norm) or _stalled(
+                history, position_error, axis_error, position_norm):
             return np.array(configuration.q), iteration
         velocity = pink.solve_ik(configuration, [frame_task, tasks.posture], settings.pink_dt_s, solver="daqp",
                                  limits=tasks.limits, safety_break=False)

@@ -13,12 +13,15 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 from skills.ik import IkSolution, IkSolver, IkTarget
 from skills.kinematics import Side, Vector
 
 SolveKey = tuple[object, ...]
 PathKey = tuple[Side, bytes, bytes, tuple[str, ...]]
+_K = TypeVar("_K")
+_V = TypeVar("_V")
 
 
 def _bytes(vector: Vector | None) -> bytes | None:
@@ -38,27 +41,22 @@ class PlanMemo:
     Attributes:
         solutions: IK solutions by :func:`solve_key`.
         paths: first collision ("" = clear) by arm, start bits, goal bits and allowed objects.
-        hits: how many calls were answered from the memo.
     """
 
     solutions: dict[SolveKey, IkSolution] = field(default_factory=dict)
     paths: dict[PathKey, str] = field(default_factory=dict)
-    hits: int = 0
 
     def solve(self, key: SolveKey, compute: Callable[[], IkSolution]) -> IkSolution:
         """The recorded solution for ``key``, or ``compute()`` recorded."""
-        if key in self.solutions:
-            self.hits += 1
-            return self.solutions[key]
-        solution = self.solutions[key] = compute()
-        return solution
+        return _recalled(self.solutions, key, compute)
 
     def path(self, side: Side, start: Vector, goal: Vector, allowed: Sequence[str],
              compute: Callable[[], str]) -> str:
         """The recorded first collision of the path from ``start`` to ``goal``, or ``compute()`` recorded."""
-        key = (side, start.tobytes(), goal.tobytes(), tuple(allowed))
-        if key in self.paths:
-            self.hits += 1
-            return self.paths[key]
-        hit = self.paths[key] = compute()
-        return hit
+        return _recalled(self.paths, (side, start.tobytes(), goal.tobytes(), tuple(allowed)), compute)
+
+
+def _recalled(table: dict[_K, _V], key: _K, compute: Callable[[], _V]) -> _V:
+    if key not in table:
+        table[key] = compute()
+    return table[key]
