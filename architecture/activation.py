@@ -2,9 +2,16 @@
 
 Order (the reference's asynchronous snapshot, made exact): needs and world model -> P-nodes (all classes in one
 ``store.probs`` call) -> drives -> goals (topological; attenuation per goal hop) -> C-nodes -> policies.
+
+Which node reads which is the graph's shape; :class:`ActivationPlan` derives it once per
+:attr:`~architecture.memory.LongTermMemory.structure_version` (nodes and links change a few dozen times per run,
+the snapshot is taken twice per iteration), and :func:`compute_activations` only reads node values.
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import numpy.typing as npt
@@ -15,6 +22,69 @@ from architecture.goals import EffectGoal, Goal
 from architecture.memory import LongTermMemory
 from architecture.nodes import CNode, DummyPNode, Need, PNode, Policy, UtilityModel, WorldModel
 
+_NEED, _CONSTANT, _PNODE = 0, 1, 2
+
+
+@dataclass(frozen=True)
+class _GoalInputs:
+    goal: Goal
+    sources: tuple[tuple[str, bool], ...]  # inbound drives and goals in link order; True for a goal
+    effect: bool
+
+
+@dataclass(frozen=True)
+class ActivationPlan:
+    """The reads of one activation snapshot for one graph shape, in the order the snapshot makes them.
+
+    Attributes:
+        memory: the memory the plan was derived from. version: its ``structure_version`` then.
+    """
+
+    memory: LongTermMemory
+    version: int
+    perceived: tuple[tuple[str, int, Need | PNode | None], ...]
+    drives: tuple[tuple[Drive, tuple[str, ...]], ...]
+    goals: tuple[_GoalInputs, ...]
+    cnodes: tuple[tuple[str, tuple[str, ...]], ...]
+    policies: tuple[tuple[str, tuple[str, ...]], ...]
+
+    @staticmethod
+    def of(memory: LongTermMemory) -> ActivationPlan:
+        """Derives the plan of ``memory``'s current shape."""
+        perceived: list[tuple[str, int, Need | PNode | None]] = []
+        for node in memory:
+            if isinstance(node, Need):
+                perceived.append((node.name, _NEED, node))
+            elif isinstance(node, (WorldModel, DummyPNode)):
+                perceived.append((node.name, _CONSTANT, None))
+            elif isinstance(node, PNode):
+                perceived.append((node.name, _PNODE, node))
+        nodes = memory.nodes
+        drives = tuple((drive, tuple(s for s in drive.inbound if isinstance(nodes[s], Need)))
+                       for drive in memory.of_type(Drive))
+        goals = tuple(_GoalInputs(goal, tuple((s, isinstance(nodes[s], Goal)) for s in goal.inbound
+                                              if isinstance(nodes[s], (Drive, Goal))), isinstance(goal, EffectGoal))
+                      for goal in memory.goals_in_order())
+        cnodes = tuple((cnode.name, tuple(cnode.inbound)) for cnode in memory.of_type(CNode))
+        policies = tuple((policy.name, tuple(s for s in policy.inbound if isinstance(nodes[s], CNode)))
+                         for policy in memory.of_type(Policy) + memory.of_type(UtilityModel))
+        return ActivationPlan(memory, memory.structure_version, tuple(perceived), drives, goals, cnodes, policies)
+
+    def current(self, memory: LongTermMemory) -> bool:
+        """Whether the plan still describes ``memory`` (the same object, no node or link added since)."""
+        return memory is self.memory and memory.structure_version == self.version
+
+
+def _goal_value(inputs: _GoalInputs, activations: dict[str, float], learning: LearningConfig) -> float:
+    value = 0.0
+    for source, is_goal in inputs.sources:
+        value = max(value, learning.attenuation * activations[source] if is_goal else activations[source])
+    goal = inputs.goal
+    if inputs.effect and not goal.learned:
+        base = learning.effect_base_activation
+        value = max(value, base + (1.0 - base) * (1.0 - goal.confidence))
+    return value
+
 
 def goal_activation(goal: Goal, activations: dict[str, float], memory: LongTermMemory,
                     learning: LearningConfig) -> float:
@@ -22,44 +92,40 @@ def goal_activation(goal: Goal, activations: dict[str, float], memory: LongTermM
 
     An unlearned effect goal is at least ``base + (1 - base)(1 - C)`` (0.5 + 0.5 (1 - C)).
     """
-    value = 0.0
-    for source in goal.inbound:
-        node = memory.nodes[source]
-        if isinstance(node, Drive):
-            value = max(value, activations[source])
-        elif isinstance(node, Goal):
-            value = max(value, learning.attenuation * activations[source])
-    if isinstance(goal, EffectGoal) and not goal.learned:
-        base = learning.effect_base_activation
-        value = max(value, base + (1.0 - base) * (1.0 - goal.confidence))
-    return value
+    nodes = memory.nodes
+    inputs = _GoalInputs(goal, tuple((s, isinstance(nodes[s], Goal)) for s in goal.inbound
+                                     if isinstance(nodes[s], (Drive, Goal))), isinstance(goal, EffectGoal))
+    return _goal_value(inputs, activations, learning)
 
 
-def compute_activations(memory: LongTermMemory, probs: npt.NDArray[np.float64],
-                        learning: LearningConfig) -> dict[str, float]:
+def compute_activations(memory: LongTermMemory, probs: npt.NDArray[np.float64], learning: LearningConfig,
+                        plan: ActivationPlan | None = None) -> dict[str, float]:
     """Returns the activation of every node given ``probs`` = all perceptual classes at the current percept.
 
-    Drive evaluations must be up to date before the call.
+    Drive evaluations must be up to date before the call. ``plan`` is used when it is current for ``memory``
+    (else one is derived for this call); the result is the same either way.
     """
+    if plan is None or not plan.current(memory):
+        plan = ActivationPlan.of(memory)
     act: dict[str, float] = {}
-    for node in memory:
-        if isinstance(node, Need):
-            act[node.name] = node.weight
-        elif isinstance(node, (WorldModel, DummyPNode)):
-            act[node.name] = 1.0
-        elif isinstance(node, PNode):
-            act[node.name] = max(0.0, float(probs[node.class_id]))
-    for drive in memory.of_type(Drive):
-        needs = [act[s] for s in drive.inbound if isinstance(memory.nodes[s], Need)]
-        act[drive.name] = (max(needs) if needs else 0.0) * drive.evaluation
-    for goal in memory.goals_in_order():
-        act[goal.name] = goal_activation(goal, act, memory, learning)
-    for cnode in memory.of_type(CNode):
+    prob_values = probs.tolist()
+    for name, kind, node in plan.perceived:
+        if kind == _NEED:
+            act[name] = cast(Need, node).weight
+        elif kind == _CONSTANT:
+            act[name] = 1.0
+        else:
+            act[name] = max(0.0, prob_values[cast(PNode, node).class_id])
+    for drive, needs in plan.drives:
+        act[drive.name] = (max([act[s] for s in needs]) if needs else 0.0) * drive.evaluation
+    for inputs in plan.goals:
+        act[inputs.goal.name] = _goal_value(inputs, act, learning)
+    for name, sources in plan.cnodes:
         product = 1.0
-        for source in cnode.inbound:
+        for source in sources:
             product *= act[source]
-        act[cnode.name] = product if cnode.inbound else 0.0
-    for policy in memory.of_type(Policy) + memory.of_type(UtilityModel):
-        values = [act[s] for s in policy.inbound if s in act and isinstance(memory.nodes[s], CNode)]
-        act[policy.name] = max(values) if values else 0.0
+        act[name] = product if sources else 0.0
+    for name, sources in plan.policies:
+        values = [act[s] for s in sources if s in act]
+        act[name] = max(values) if values else 0.0
     return act

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from architecture.activation import compute_activations
+from architecture.activation import ActivationPlan, compute_activations
 from architecture.bootstrap import EFFECTANCE_NAMES, EXTERNAL_NAMES, NOVELTY_NAMES, PROSPECTION_NAMES
 from architecture.config import ConditionConfig
 from architecture.drives import Drive, ExponentialDrive
@@ -75,6 +75,7 @@ class Agent:
         self.external: ExternalEffectance | None = make_external(condition)
         self.internal: InternalEffectance | None = make_internal(condition)
         self.prospection = Prospection(condition.prospection) if condition.prospection.enabled else None
+        self._activation_plan: ActivationPlan | None = None
         self.iteration = 0
         self.trial = 0
         self.iteration_in_trial = 0
@@ -90,7 +91,10 @@ class Agent:
         return [p.name for p in self.memory.of_type(Policy)]
 
     def _changed(self, a: Percept, b: Percept) -> bool:
-        return bool(np.any(np.abs(a - b) > self.condition.learning.change_tolerance))
+        """Whether any component of the percepts differs by more than the change tolerance (Python floats: the
+        same IEEE subtraction and comparison as numpy's, without its per-call cost on a 10-value vector)."""
+        tolerance = self.condition.learning.change_tolerance
+        return any(abs(x - y) > tolerance for x, y in zip(a.tolist(), b.tolist(), strict=True))
 
     def _observe_sensors(self, observation: ObservationLike, *, initial: bool = False) -> None:
         """Feeds the reward sensors to the mission drives; a changed evaluation sets the goals' drive flags."""
@@ -117,7 +121,10 @@ class Agent:
     def activations(self, x: Percept) -> dict[str, float]:
         """The activation snapshot at perception ``x`` (intrinsic drives refreshed first)."""
         self._refresh_intrinsic_drives()
-        return compute_activations(self.memory, self.store.probs(x), self.condition.learning)
+        plan = self._activation_plan
+        if plan is None or not plan.current(self.memory):
+            plan = self._activation_plan = ActivationPlan.of(self.memory)
+        return compute_activations(self.memory, self.store.probs(x), self.condition.learning, plan)
 
     def world_finished(self) -> bool:
         """True when a terminal mission's drive is satisfied."""

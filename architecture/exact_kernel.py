@@ -322,10 +322,12 @@ class AdamTable:
             return
         size = max(steps, 2 * have, 1024)
         new = range(have + 1, size + 1)
+        # Python floats rounded to float32 once, by numpy's cast (what np.float32() of each value does, 4x faster)
+        sqrt, learning_rate, beta1, beta2 = math.sqrt, self.learning_rate, self.beta1, self.beta2
         self.bias_correction2_sqrt = np.concatenate([self.bias_correction2_sqrt, np.array(
-            [np.float32(math.sqrt(1.0 - self.beta2 ** t)) for t in new], dtype=np.float32)])
+            [sqrt(1.0 - beta2 ** t) for t in new], dtype=np.float64).astype(np.float32)])
         self.step_size = np.concatenate([self.step_size, np.array(
-            [np.float32(self.learning_rate / (1.0 - self.beta1 ** t)) for t in new], dtype=np.float32)])
+            [learning_rate / (1.0 - beta1 ** t) for t in new], dtype=np.float64).astype(np.float32)])
 
 
 def supports(layer_sizes: tuple[int, ...]) -> bool:

@@ -34,6 +34,7 @@ class LongTermMemory:
         self._goal_order: list[Goal] | None = None
         self._depths: dict[str, int] | None = None
         self._by_kind: dict[type[Node], list[Node]] = {}
+        self._structure_version = 0
 
     # ------------------------------------------------------------------ nodes
     def add(self, node: N) -> N:
@@ -47,7 +48,13 @@ class LongTermMemory:
         self._goal_order = None
         self._depths = None
         self._by_kind.clear()
+        self._structure_version += 1
         return node
+
+    @property
+    def structure_version(self) -> int:
+        """A counter that grows with every node added and every link made (the graph's shape, not node values)."""
+        return self._structure_version
 
     def get(self, name: str, kind: type[N]) -> N:
         """Returns node ``name``, checking it is a ``kind``."""
@@ -85,6 +92,7 @@ class LongTermMemory:
         self.nodes[target].inbound.setdefault(source, origin)
         self._goal_order = None
         self._depths = None
+        self._structure_version += 1
 
     def upstream_goals(self, goal: str) -> list[str]:
         """The goals ``goal`` reads activation from."""
@@ -157,5 +165,6 @@ class LongTermMemory:
                 raise MemoryError_(f"unknown node kind {entry['kind']!r}; known: {sorted(NODE_CLASSES)}")
             node = kind.from_state(entry)
             memory.nodes[node.name] = node
+            memory._structure_version += 1
         memory._by_kind.clear()
         return memory

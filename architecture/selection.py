@@ -9,11 +9,18 @@ import numpy as np
 
 def softmax_choice(candidates: Sequence[str], activations: Mapping[str, float], temperature: float,
                    rng: np.random.Generator) -> str:
-    """Draws one of ``candidates`` with probability softmax(activation / temperature), using ``rng``."""
+    """Draws one of ``candidates`` with probability softmax(activation / temperature), using ``rng``.
+
+    The draw is numpy's ``rng.choice(len(candidates), p=weights)`` written out: the cumulative sum of the
+    probabilities divided by its last value, one ``rng.random()``, the first index whose cumulative value exceeds
+    it (``searchsorted`` on the right). That is the same arithmetic and the same single draw, so the same choices,
+    without the argument checks that were three quarters of the call (``tests/architecture/test_selection.py``).
+    """
     values = np.array([activations[c] for c in candidates], dtype=np.float64) / temperature
     weights = np.exp(values - values.max())
-    index = int(rng.choice(len(candidates), p=weights / weights.sum()))
-    return candidates[index]
+    cumulative = np.cumsum(weights / weights.sum())
+    cumulative /= cumulative[-1]
+    return candidates[int(cumulative.searchsorted(rng.random(), side="right"))]
 
 
 def argmax_choice(candidates: Sequence[str], activations: Mapping[str, float]) -> str:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from architecture.activation import compute_activations
+from architecture.activation import ActivationPlan, compute_activations
 from architecture.bootstrap import build_memory
 from architecture.config import LearningConfig, builtin_condition
 from architecture.drives import Drive, ExponentialDrive, exponential_evaluation
@@ -181,3 +181,21 @@ def test_memory_state_round_trip() -> None:
     restored = LongTermMemory.from_state_dict(memory.state_dict())
     assert restored.state_dict() == memory.state_dict()
     assert type(restored.nodes["pA"]) is PNode and list(restored.get("pA", PNode).history) == [False]
+
+
+def test_activation_plan_follows_links_and_nodes_and_reads_values_each_time() -> None:
+    memory, _ = _chain_memory()
+    probs = np.array([0.0, 0.0, 0.0, 0.5, 0.9, 1.0])
+    plan = ActivationPlan.of(memory)
+    assert compute_activations(memory, probs, LEARNING, plan) == compute_activations(memory, probs, LEARNING)
+    memory.get("d", Drive).evaluation = 0.4  # a value, not the shape: the plan stays current and reads it
+    assert plan.current(memory)
+    assert compute_activations(memory, probs, LEARNING, plan)["A"] == pytest.approx(0.4)
+    memory.link("C", "d", "created")  # a new link: the old plan is stale and is not used
+    assert not plan.current(memory)
+    act = compute_activations(memory, probs, LEARNING, plan)
+    assert act["C"] == pytest.approx(0.4)
+    assert list(act) == list(compute_activations(memory, probs, LEARNING, ActivationPlan.of(memory)))
+    memory.add(Policy("late"))
+    assert not ActivationPlan.of(memory).current(LongTermMemory())
+    assert compute_activations(memory, probs, LEARNING, plan)["late"] == 0.0
