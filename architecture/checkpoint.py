@@ -177,7 +177,7 @@ class CheckpointWriter:
             self._points_file = str(classes["points_file"])
 
     def _path(self, name: str) -> str:
-        return os.path.join(self._root, name)
+        return self._root + "/" + name  # names are relative and made here
 
     @property
     def generation(self) -> int:
@@ -231,7 +231,7 @@ class CheckpointWriter:
 
     def _append_samples(self, store: PerceptualClassStore) -> tuple[list[int], int]:
         dtype = sample_dtype(store.bank_config.layer_sizes[0])
-        sizes = [store.sample_count(cid) for cid in range(store.n_classes)]
+        sizes = store.sample_counts()
         chunks = []
         for cid, size in enumerate(sizes):
             start = self._sizes[cid] if cid < len(self._sizes) else 0
@@ -268,7 +268,7 @@ class CheckpointWriter:
         slots, superseded = self._write_slots(store, generation)
         sizes, points_count = self._append_samples(store)
         fault_hook("data_written")
-        n = store.n_classes
+        has_points, has_antipoints = store.point_flags()
         if self._configs is None or self._configs[0] != id(store):
             self._configs = (id(store), store.bank_config.to_dict(), dataclasses.asdict(store.class_config))
         manifest = {
@@ -276,8 +276,7 @@ class CheckpointWriter:
             "classes": {
                 "bank_config": self._configs[1], "class_config": self._configs[2], "capacity": store.bank.capacity,
                 "slots": [{"file": s.file, "steps": s.steps} for s in slots],
-                "has_points": [store.has_points(c) for c in range(n)],
-                "has_antipoints": [store.has_antipoints(c) for c in range(n)],
+                "has_points": has_points, "has_antipoints": has_antipoints,
                 "points_file": self._points_file, "points_count": points_count, "sizes": sizes},
             "graph": _GRAPH_PLACEHOLDER,
             "rng": rng.bit_generator.state,

@@ -35,6 +35,7 @@ class LongTermMemory:
         self._depths: dict[str, int] | None = None
         self._by_kind: dict[type[Node], list[Node]] = {}
         self._structure_version = 0
+        self._linked_drives: tuple[int, frozenset[str]] | None = None
 
     # ------------------------------------------------------------------ nodes
     def add(self, node: N) -> N:
@@ -128,9 +129,12 @@ class LongTermMemory:
             self._depths = depths
         return self._depths[goal]
 
-    def linked_drives(self) -> set[str]:
-        """Drives that some goal lists as an inbound source."""
-        return {s for goal in self.of_type(Goal) for s in self.drives_of(goal.name)}
+    def linked_drives(self) -> frozenset[str]:
+        """Drives that some goal lists as an inbound source (cached until a node is added or a link made)."""
+        if self._linked_drives is None or self._linked_drives[0] != self._structure_version:
+            drives = frozenset(s for goal in self.of_type(Goal) for s in self.drives_of(goal.name))
+            self._linked_drives = (self._structure_version, drives)
+        return self._linked_drives[1]
 
     def goals_in_order(self) -> list[Goal]:
         """Goals in topological order (every goal after its upstream goals; creation order among equals)."""

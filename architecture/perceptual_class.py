@@ -289,6 +289,15 @@ class PerceptualClassStore:
         buffer = self._check(cid)
         return buffer.n_positive, buffer.size - buffer.n_positive
 
+    def sample_counts(self) -> list[int]:
+        """Number of stored samples of every class, by class id (:meth:`sample_count` of each)."""
+        return [buffer.size for buffer in self._buffers]
+
+    def point_flags(self) -> tuple[list[bool], list[bool]]:
+        """The :meth:`has_points` and :meth:`has_antipoints` flags of every class, by class id."""
+        n = len(self._buffers)
+        return self._has_points[:n].tolist(), self._has_antipoints[:n].tolist()
+
     def has_points(self, cid: int) -> bool:
         """Whether a positive sample was ever added (stored or not): the ``there_are_points`` flag."""
         self._check(cid)
