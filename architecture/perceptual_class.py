@@ -159,6 +159,7 @@ class PerceptualClassStore:
         self._version = 0
         self._probs_key: tuple[int, int, bytes] | None = None
         self._probs_value = np.zeros(0)
+        self._raw: list[tuple[tuple[int, bytes], np.ndarray]] = []  # the bank's outputs at the last two points
 
     # ------------------------------------------------------------- structure
     @property
@@ -208,7 +209,7 @@ class PerceptualClassStore:
             flags[cid] = True
             self._version += 1  # the flags change probabilities; stored samples do not, training bumps the bank's
         both = bool(self._has_points[cid] and self._has_antipoints[cid])
-        raw = float(self._bank.prob(cid, point[None, :])[0]) if both else 0.0
+        raw = self._raw_one(cid, point) if both else 0.0
         prediction = 2.0 * raw - 1.0
         # an anti-point is stored only where the class's current prob is > 0 (its flag is already set, so
         # that prob is 0 without points, else the clamped sigmoid)
@@ -244,11 +245,32 @@ class PerceptualClassStore:
         if key == self._probs_key:
             return self._probs_value
         n = len(self._buffers)
-        raw = self._bank.prob_all(point)
+        raw = self._raw_all(point)
         value = self._apply_rules(raw, self._has_points[:n], self._has_antipoints[:n])
         value.flags.writeable = False
         self._probs_key, self._probs_value = key, value
         return value
+
+    def _raw_all(self, point: np.ndarray) -> np.ndarray:
+        """The bank's outputs of every class at ``point``, kept for the last two points until a weight changes
+        (the cycle's two percepts: a class's flags change between their evaluations, its weights seldom)."""
+        key = (self._bank.version, point.tobytes())
+        for cached_key, value in self._raw:
+            if cached_key == key:
+                return value
+        value = self._bank.prob_all(point)
+        value.flags.writeable = False
+        self._raw = [(key, value), *self._raw[:1]]
+        return value
+
+    def _raw_one(self, cid: int, point: np.ndarray) -> float:
+        """The bank's output of class ``cid`` at ``point``: from :meth:`_raw_all`'s cache when it holds the point
+        (the same bits: ``tests/architecture/test_classifier_store.py``), else one forward of that class."""
+        key = (self._bank.version, point.tobytes())
+        for cached_key, value in self._raw:
+            if cached_key == key:
+                return float(value[cid])
+        return float(self._bank.prob(cid, point[None, :])[0])
 
     def prob(self, cid: int, x: np.ndarray) -> float:
         """Probability of one class on one point."""

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from architecture.classifier import ClassifierConfig
+from architecture.classifier import ClassifierBank, ClassifierConfig
 from architecture.errors import ClassifierConfigError
 from architecture.perceptual_class import ClassCapacityError, PerceptualClassConfig, PerceptualClassStore
 
@@ -225,3 +225,20 @@ def test_determinism_with_one_seed() -> None:
         return store.prob_batch(cid, np.random.default_rng(13).random((20, 10)))
 
     np.testing.assert_array_equal(run(), run())
+
+
+def test_one_class_output_has_the_bits_of_the_all_classes_output() -> None:
+    """The store reuses ``prob_all``'s value for one class (add_point's check) in place of ``prob``: same bits."""
+    rng = np.random.default_rng(3)
+    bank = ClassifierBank()
+    for _ in range(45):
+        bank.allocate(rng)
+    bank.load_arrays([np.stack([row, np.zeros_like(row), np.zeros_like(row)]) for row in
+                      (bank.slot_arrays(s)[0] + rng.normal(0.0, 0.3, bank.config.n_params).astype(np.float32)
+                       for s in range(bank.n))], [0] * bank.n, bank.capacity)
+    for _ in range(400):
+        x = rng.uniform(-0.2, 1.2, size=10)
+        together = bank.prob_all(x)
+        for slot in rng.integers(0, bank.n, 4):
+            alone = bank.prob(int(slot), x[None, :])[0]
+            assert np.float64(alone).view(np.int64) == np.float64(together[slot]).view(np.int64)
