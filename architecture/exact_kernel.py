@@ -195,13 +195,15 @@ def pairwise_sum_f32(values: np.ndarray, n: int) -> np.float32:
 
 @_jit
 def _relu_rows(buffer: np.ndarray, offset: int, rows: int, width: int, stride: int) -> None:
-    """``np.maximum(x, 0.0)`` in place on ``rows`` rows of ``width`` values ``stride`` apart (NaN kept)."""
+    """``np.maximum(x, 0.0)`` in place on ``rows`` rows of ``width`` values ``stride`` apart (NaN kept).
+
+    Written as a select with an unconditional store, so it vectorises: a branch per value mispredicts on about
+    half of a ReLU layer's inputs."""
     for i in range(rows):
-        base = offset + i * stride
+        row = buffer[offset + i * stride:offset + i * stride + width]
         for j in range(width):
-            value = buffer[base + j]
-            if not value > _ZERO and value == value:
-                buffer[base + j] = _ZERO
+            value = row[j]
+            row[j] = value if (value > _ZERO or value != value) else _ZERO
 
 
 @_jit
@@ -276,9 +278,11 @@ def fit_epochs(row: np.ndarray, m: np.ndarray, v: np.ndarray, grad: np.ndarray, 
                 d_below = delta[delta_offsets[last - 1]:]
                 h = act[act_offsets[last - 1]:]
                 for i in range(bs):
+                    h_row = h[i * (fan_in + 1):i * (fan_in + 1) + fan_in]
+                    d_row = d_below[i * fan_in:(i + 1) * fan_in]
+                    dz_i = dz[i]
                     for j in range(fan_in):
-                        factor = one if h[i * (fan_in + 1) + j] > _ZERO else _ZERO
-                        d_below[i * fan_in + j] = (dz[i] * w_last[j]) * factor
+                        d_row[j] = (dz_i * w_last[j]) * (one if h_row[j] > _ZERO else _ZERO)
             # backward, hidden layers: [dW; db] = [h, 1]^T @ delta (sgemm TN), delta below = delta @ W^T (sgemm NT)
             for k in range(last - 1, -1, -1):
                 fan_in = sizes[k]
@@ -296,9 +300,10 @@ def fit_epochs(row: np.ndarray, m: np.ndarray, v: np.ndarray, grad: np.ndarray, 
                            _address(row[offsets[k]:]), fan_out, _ZERO, _address(d_below), fan_in)
                     h = act[act_offsets[k - 1]:]
                     for i in range(bs):
-                        for j in range(fan_in):
-                            if not h[i * (fan_in + 1) + j] > _ZERO:
-                                d_below[i * fan_in + j] = d_below[i * fan_in + j] * _ZERO
+                        h_row = h[i * (fan_in + 1):i * (fan_in + 1) + fan_in]
+                        d_row = d_below[i * fan_in:(i + 1) * fan_in]
+                        for j in range(fan_in):  # x * 1.0 is x, bit for bit: the branch-free form of numpy's mask
+                            d_row[j] = d_row[j] * (one if h_row[j] > _ZERO else _ZERO)
             step += 1
             _adam_update(row, m, v, grad, one_minus_beta1, beta2, one_minus_beta2, bias_correction2_sqrt[step - 1],
                          eps, step_size[step - 1])

@@ -92,3 +92,18 @@ def test_pairwise_sum_is_numpys_column_sum(n: int) -> None:
     column = np.random.default_rng(n).standard_normal((n, 1)).astype(np.float32)
     expected = np.add.reduce(column, axis=0)
     assert np.float32(exact_kernel.pairwise_sum_f32(column[:, 0].copy(), n)).tobytes() == expected.tobytes()
+
+
+def test_relu_rows_is_numpys_maximum_on_special_values() -> None:
+    special = np.array([np.nan, -0.0, 0.0, -np.inf, np.inf, 1e-45, -1e-45, 3.0, -3.0, 1e-38], dtype=np.float32)
+    rng = np.random.default_rng(5)
+    rows, width, stride = 7, special.size + 5, special.size + 6
+    buffer = rng.normal(size=2 + rows * stride).astype(np.float32)
+    for i in range(rows):
+        buffer[2 + i * stride:2 + i * stride + special.size] = np.roll(special, i)
+    expected = buffer.copy()
+    for i in range(rows):
+        start = 2 + i * stride
+        expected[start:start + width] = np.maximum(expected[start:start + width], np.float32(0.0))
+    exact_kernel._relu_rows(buffer, 2, rows, width, stride)
+    assert np.array_equal(buffer.view(np.int32), expected.view(np.int32))
