@@ -34,7 +34,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, BinaryIO
 
 import numpy as np
 
@@ -167,6 +167,9 @@ class CheckpointWriter:
         self._configs: tuple[int, dict[str, Any], dict[str, Any]] | None = None
         self._header: tuple[int, bytes] | None = None
         self._node_json: dict[str, tuple[dict[str, Any], str]] = {}
+        self._graph_shape: tuple[LongTermMemory, int] | None = None  # the memory and shape _node_json was made on
+        self._points_handle: BinaryIO | None = None
+        _unlink(self._path(MANIFEST_FILE + ".tmp"))  # a link left by a kill between its creation and the swap
         self.seconds = 0.0
         """Wall time spent in :meth:`save` so far."""
         if resume and manifest is not None:
@@ -185,10 +188,20 @@ class CheckpointWriter:
         return self._generation
 
     def _graph_json(self, memory: LongTermMemory) -> str:
-        """``json.dumps(memory.state_dict())``, re-encoding only the nodes whose state changed since last time."""
+        """``json.dumps(memory.state_dict())``, re-encoding only the nodes whose state changed since last time.
+
+        A node whose ``state_is_static`` is not even asked for its state while no node or link was added."""
         cache = self._node_json
+        graph_shape = self._graph_shape
+        same_shape = graph_shape is not None and graph_shape[0] is memory and graph_shape[1] == memory.structure_version
+        self._graph_shape = (memory, memory.structure_version)
         texts = []
         for node in memory:
+            if same_shape and node.state_is_static:
+                static = cache.get(node.name)
+                if static is not None:
+                    texts.append(static[1])
+                    continue
             state = node.to_state()
             cached = cache.get(node.name)
             if cached is None or cached[0] != state:
@@ -241,17 +254,26 @@ class CheckpointWriter:
                 chunk["cid"], chunk["positive"], chunk["x"] = cid, labels, points
                 chunks.append(chunk)
         count = self._points_count
-        path = self._path(self._points_file)
-        with open(path, "r+b" if os.path.exists(path) else "wb") as handle:
-            handle.seek(count * dtype.itemsize)
-            for chunk in chunks:
-                handle.write(chunk.tobytes())
-                count += chunk.shape[0]
+        handle = self._points_handle
+        if handle is None:  # opened once per writer; bytes after the committed count (a kill's) are cut then
+            path = self._path(self._points_file)
+            handle = open(path, "r+b" if os.path.exists(path) else "wb")  # noqa: SIM115
             handle.truncate(count * dtype.itemsize)
-            if self.config.fsync:
-                handle.flush()
-                os.fsync(handle.fileno())
+            self._points_handle = handle
+        handle.seek(count * dtype.itemsize)
+        for chunk in chunks:
+            handle.write(chunk.tobytes())
+            count += chunk.shape[0]
+        handle.flush()  # in the kernel before the commit: a killed process loses only its own buffers
+        if self.config.fsync:
+            os.fsync(handle.fileno())
         return sizes, count
+
+    def close(self) -> None:
+        """Closes the samples log (the last checkpoint stays committed; a later :meth:`save` reopens it)."""
+        if self._points_handle is not None:
+            self._points_handle.close()
+            self._points_handle = None
 
     def save(self, agent: Agent, world: WorldLike, rng: np.random.Generator, extra: dict[str, Any]) -> None:
         """Commits a new checkpoint of the whole lifelong memory plus the world, generator and loop state.
@@ -293,8 +315,7 @@ class CheckpointWriter:
                 handle.flush()
                 os.fsync(handle.fileno())
         fault_hook("manifest_written")
-        link = self._path(MANIFEST_FILE + ".tmp")
-        _unlink(link)
+        link = self._path(MANIFEST_FILE + ".tmp")  # absent: removed at start, renamed by every commit
         os.symlink(name, link)
         os.replace(link, self._path(MANIFEST_FILE))
         if self.config.fsync:

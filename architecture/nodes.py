@@ -23,6 +23,9 @@ class Node:
     """
 
     kind: ClassVar[str] = "node"
+    state_is_static: ClassVar[bool] = False
+    """True for kinds whose :meth:`to_state` holds only fields set at creation and the inbound links (which
+    change only through :meth:`architecture.memory.LongTermMemory.link`); checkpoints re-read only the others."""
     name: str
     origin: str = ""
     inbound: dict[str, str] = field(default_factory=dict)
@@ -47,6 +50,7 @@ class Need(Node):
     """A need or mission: constant activation = weight; satisfied when its drive's evaluation is ~0."""
 
     kind: ClassVar[str] = "need"
+    state_is_static: ClassVar[bool] = True
     weight: float = 1.0
     terminal: bool = False
     drive: str = ""
@@ -63,6 +67,7 @@ class WorldModel(Node):
     """The (static) world model: constant activation 1."""
 
     kind: ClassVar[str] = "world_model"
+    state_is_static: ClassVar[bool] = True
 
 
 @dataclass
@@ -134,6 +139,7 @@ class DummyPNode(Node):
     """An always-active P-node (activation 1) for the intrinsic C-nodes."""
 
     kind: ClassVar[str] = "dummy_pnode"
+    state_is_static: ClassVar[bool] = True
 
 
 @dataclass
@@ -145,6 +151,7 @@ class CNode(Node):
     """
 
     kind: ClassVar[str] = "cnode"
+    state_is_static: ClassVar[bool] = True
     goal: str = ""
     pnode: str = ""
     policy: str = ""
@@ -174,6 +181,7 @@ class Policy(Node):
     """
 
     kind: ClassVar[str] = "policy"
+    state_is_static: ClassVar[bool] = True
     role: str = TASK
 
     def to_state(self) -> dict[str, Any]:
@@ -188,3 +196,4 @@ class UtilityModel(Node):
     """Optional utility model node (unused by the fruit-shop experiments; activation = max of its C-nodes)."""
 
     kind: ClassVar[str] = "utility_model"
+    state_is_static: ClassVar[bool] = True

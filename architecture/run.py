@@ -311,6 +311,7 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
                 interrupted = True
                 break
     checkpoint()
+    writer.close()
     (run_dir / MEMORY_SNAPSHOT_FILE).write_text(json.dumps(memory_snapshot(agent.memory, agent.store,
                                                                            agent.iteration), indent=1))
     files.close()
