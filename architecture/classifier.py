@@ -247,6 +247,13 @@ def exact_kernel_agrees(layer_sizes: tuple[int, ...]) -> bool:
     return True
 
 
+@functools.cache
+def _inference_agrees(layer_sizes: tuple[int, ...]) -> bool:
+    from architecture import exact_inference
+
+    return exact_inference.agrees(layer_sizes)
+
+
 class ClassifierBank:
     """Weights, Adam state and step counts of many perceptual classifiers in stacked float32 arrays.
 
@@ -262,6 +269,11 @@ class ClassifierBank:
         """Whether the numpy kernel runs compiled (True) or as the numpy loop (False); None until decided."""
         return self._exact
 
+    @property
+    def inference_compiled(self) -> bool | None:
+        """Whether :meth:`logits_all` runs compiled (True) or as numpy calls (False); None until first used."""
+        return self._inference_compiled
+
     def __init__(self, config: ClassifierConfig | None = None, initial_capacity: int = 32,
                  training_kernel: str = DEFAULT_TRAINING_KERNEL, numpy_kernel: NumpyKernelMode = "auto") -> None:
         runtime.configure_torch()
@@ -274,8 +286,10 @@ class ClassifierBank:
         self._exact: bool | None = {"auto": None, "compiled": True, "loop": False}[numpy_kernel]
         """Whether the numpy kernel runs as :mod:`architecture.exact_kernel` (the same bits, compiled): with
         ``numpy_kernel="auto"`` decided on the first training call by :func:`exact_kernel_agrees`."""
+        self._inference_compiled: bool | None = {"auto": None, "compiled": True, "loop": False}[numpy_kernel]
         self._adam_table: Any = None
         self._sizes = np.array(self.config.layer_sizes, dtype=np.int64)
+        self._hidden = np.empty(2 * max(self.config.layer_sizes[1:-1], default=1), dtype=np.float32)
         self._layout = _LayerLayout(self.config.layer_sizes)
         self._n = 0
         self._version = 0
@@ -355,7 +369,22 @@ class ClassifierBank:
 
     # --------------------------------------------------------------- inference
     def logits_all(self, x: FloatArray) -> FloatArray:
-        """Logits of every allocated classifier on one point ``x`` (shape ``(in,)``), shape ``(n,)``, float32."""
+        """Logits of every allocated classifier on one point ``x`` (shape ``(in,)``), shape ``(n,)``, float32.
+
+        Compiled (:mod:`architecture.exact_inference`, the same bits) unless the numpy kernel runs as the numpy
+        loop or the compiled evaluation does not agree on this machine."""
+        if self._inference_compiled is None:
+            self._inference_compiled = self._exact is not False and _inference_agrees(self.config.layer_sizes)
+        if self._inference_compiled:
+            from architecture import exact_inference
+
+            out = np.empty(self._n, dtype=np.float32)
+            exact_inference.logits_into(self._params, self._n, np.ascontiguousarray(x, dtype=np.float32),
+                                        self._sizes, self._hidden, out)
+            return out
+        return self._logits_all_numpy(x)
+
+    def _logits_all_numpy(self, x: FloatArray) -> FloatArray:
         n = self._n
         h = np.matmul(np.asarray(x, dtype=np.float32), self._kernels[0][:n])  # (n, 128)
         h += self._biases[0][:n]

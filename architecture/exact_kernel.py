@@ -40,6 +40,7 @@ _F = TypeVar("_F", bound=Callable[..., Any])
 
 SGEMM_SYMBOL = "scipy_cblas_sgemm64_"
 SGEMV_SYMBOL = "scipy_cblas_sgemv64_"
+SDOT_SYMBOL = "scipy_cblas_sdot64_"
 _ROW_MAJOR, _COL_MAJOR, _NO_TRANS, _TRANS = 101, 102, 111, 112
 
 _sgemm: Any = ExternalFunction(SGEMM_SYMBOL, types.void(
@@ -53,7 +54,8 @@ _bound: bool | None = None
 
 
 def bind() -> bool:
-    """Registers numpy's ``cblas_sgemm`` / ``cblas_sgemv`` with numba's linker; False when numpy has no such BLAS.
+    """Registers numpy's ``cblas_sgemm`` / ``cblas_sgemv`` / ``cblas_sdot`` with numba's linker; False when numpy
+    has no such BLAS.
 
     The library is the one numpy has already loaded (``dlopen`` returns the same instance), so its kernel choice
     and thread count are numpy's.
@@ -64,7 +66,7 @@ def bind() -> bool:
         _bound = False
         if path:
             library = ctypes.CDLL(path)
-            symbols = (SGEMM_SYMBOL, SGEMV_SYMBOL)
+            symbols = (SGEMM_SYMBOL, SGEMV_SYMBOL, SDOT_SYMBOL)
             if all(hasattr(library, name) for name in symbols):
                 for name in symbols:
                     binding.add_symbol(name, cast(int, ctypes.cast(getattr(library, name), ctypes.c_void_p).value))
