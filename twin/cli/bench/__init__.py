@@ -5,11 +5,11 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import platform
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from architecture.numeric_provenance import current_provenance
 from twin.cli.bench.mind import bench_containment, bench_eval_one_point, bench_train_call
 from twin.cli.bench.run import bench_iteration, bench_run
 
@@ -36,15 +36,9 @@ class BenchConfig:
 
 
 def machine() -> dict[str, Any]:
-    """Cores, processor and Python of this machine."""
-    cpu = ""
-    cpuinfo = Path("/proc/cpuinfo")
-    if cpuinfo.exists():
-        for line in cpuinfo.read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    return {"cores": os.cpu_count(), "cpu": cpu or platform.processor(), "python": platform.python_version()}
+    """Cores and this process's numeric setting (:func:`architecture.numeric_provenance.current_provenance`: CPU,
+    AVX-512, numpy's BLAS kernel, library and Python versions): the budgets' figures depend on all of them."""
+    return {"cores": os.cpu_count(), **current_provenance()}
 
 
 def twin_summary_lines(twin: dict[str, Any]) -> list[str]:
