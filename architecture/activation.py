@@ -10,6 +10,7 @@ the snapshot is taken twice per iteration), and :func:`compute_activations` only
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import cast
 
@@ -20,7 +21,7 @@ from architecture.config import LearningConfig
 from architecture.drives import Drive
 from architecture.goals import EffectGoal, Goal
 from architecture.memory import LongTermMemory
-from architecture.nodes import CNode, DummyPNode, Need, PNode, Policy, UtilityModel, WorldModel
+from architecture.nodes import CNode, DummyPNode, Need, Node, PNode, Policy, UtilityModel, WorldModel
 
 _NEED, _CONSTANT, _PNODE = 0, 1, 2
 
@@ -30,6 +31,11 @@ class _GoalInputs:
     goal: Goal
     sources: tuple[tuple[str, bool], ...]  # inbound drives and goals in link order; True for a goal
     effect: bool
+
+    @staticmethod
+    def of(goal: Goal, nodes: Mapping[str, Node]) -> _GoalInputs:
+        return _GoalInputs(goal, tuple((s, isinstance(nodes[s], Goal)) for s in goal.inbound
+                                       if isinstance(nodes[s], (Drive, Goal))), isinstance(goal, EffectGoal))
 
 
 @dataclass(frozen=True)
@@ -62,9 +68,7 @@ class ActivationPlan:
         nodes = memory.nodes
         drives = tuple((drive, tuple(s for s in drive.inbound if isinstance(nodes[s], Need)))
                        for drive in memory.of_type(Drive))
-        goals = tuple(_GoalInputs(goal, tuple((s, isinstance(nodes[s], Goal)) for s in goal.inbound
-                                              if isinstance(nodes[s], (Drive, Goal))), isinstance(goal, EffectGoal))
-                      for goal in memory.goals_in_order())
+        goals = tuple(_GoalInputs.of(goal, nodes) for goal in memory.goals_in_order())
         cnodes = tuple((cnode.name, tuple(cnode.inbound)) for cnode in memory.of_type(CNode))
         policies = tuple((policy.name, tuple(s for s in policy.inbound if isinstance(nodes[s], CNode)))
                          for policy in memory.of_type(Policy) + memory.of_type(UtilityModel))
@@ -92,10 +96,7 @@ def goal_activation(goal: Goal, activations: dict[str, float], memory: LongTermM
 
     An unlearned effect goal is at least ``base + (1 - base)(1 - C)`` (0.5 + 0.5 (1 - C)).
     """
-    nodes = memory.nodes
-    inputs = _GoalInputs(goal, tuple((s, isinstance(nodes[s], Goal)) for s in goal.inbound
-                                     if isinstance(nodes[s], (Drive, Goal))), isinstance(goal, EffectGoal))
-    return _goal_value(inputs, activations, learning)
+    return _goal_value(_GoalInputs.of(goal, memory.nodes), activations, learning)
 
 
 def compute_activations(memory: LongTermMemory, probs: npt.NDArray[np.float64], learning: LearningConfig,

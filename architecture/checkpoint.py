@@ -197,13 +197,11 @@ class CheckpointWriter:
         self._graph_shape = (memory, memory.structure_version)
         texts = []
         for node in memory:
-            if same_shape and node.state_is_static:
-                static = cache.get(node.name)
-                if static is not None:
-                    texts.append(static[1])
-                    continue
-            state = node.to_state()
             cached = cache.get(node.name)
+            if cached is not None and same_shape and node.state_is_static:
+                texts.append(cached[1])
+                continue
+            state = node.to_state()
             if cached is None or cached[0] != state:
                 cached = (state, json.dumps(state, separators=_SEPARATORS))
                 cache[node.name] = cached

@@ -283,10 +283,13 @@ class ClassifierBank:
         self.training_kernel = training_kernel
         """Which kernel :meth:`train` runs: ``"compiled"`` or ``"numpy"`` (see :data:`TRAINING_KERNELS`)."""
         _CHECK.choice("numpy_kernel", numpy_kernel, NUMPY_KERNEL_MODES)
-        self._exact: bool | None = {"auto": None, "compiled": True, "loop": False}[numpy_kernel]
+        compiled: bool | None = {"auto": None, "compiled": True, "loop": False}[numpy_kernel]
+        self._exact = compiled
         """Whether the numpy kernel runs as :mod:`architecture.exact_kernel` (the same bits, compiled): with
         ``numpy_kernel="auto"`` decided on the first training call by :func:`exact_kernel_agrees`."""
-        self._inference_compiled: bool | None = {"auto": None, "compiled": True, "loop": False}[numpy_kernel]
+        self._inference_compiled = compiled
+        """The same for :meth:`logits_all` (:mod:`architecture.exact_inference`): with ``"auto"`` decided on the
+        first call by :func:`architecture.exact_inference.agrees`."""
         self._adam_table: Any = None
         self._sizes = np.array(self.config.layer_sizes, dtype=np.int64)
         self._hidden = np.empty(2 * max(self.config.layer_sizes[1:-1], default=1), dtype=np.float32)

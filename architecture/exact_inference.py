@@ -64,26 +64,25 @@ def supports(layer_sizes: tuple[int, ...]) -> bool:
 
 
 def agrees(layer_sizes: tuple[int, ...]) -> bool:
-    """Whether :func:`logits_into` gives the numpy path's bits here: 24 random classifiers on 64 random points,
-    compared byte for byte once per process. A mismatch warns and keeps numpy."""
+    """Whether :func:`logits_into` gives the numpy path's bits here: the same 24 random classifiers in a bank
+    evaluating with numpy and one evaluating compiled, on 64 random points, compared byte for byte (once per
+    process: the bank caches the answer). A mismatch warns and keeps numpy."""
     from architecture.classifier import ClassifierBank, ClassifierConfig
 
     if not supports(layer_sizes):
         return False
+    config = ClassifierConfig(layer_sizes=layer_sizes)
     rng = np.random.default_rng(20261221)
-    bank = ClassifierBank(ClassifierConfig(layer_sizes=layer_sizes), 24, numpy_kernel="loop")
+    banks = [ClassifierBank(config, 24, numpy_kernel="loop"), ClassifierBank(config, 24, numpy_kernel="compiled")]
     for _ in range(24):
-        bank.allocate(rng)
-    params = bank.slot_arrays(0)[0][None, :] + rng.normal(0.0, 0.3, (24, bank.config.n_params)).astype(np.float32)
-    params = np.ascontiguousarray(params, dtype=np.float32)
-    bank.load_arrays([np.stack([p, np.zeros_like(p), np.zeros_like(p)]) for p in params], [0] * 24, 24)
-    sizes = np.array(layer_sizes, dtype=np.int64)
-    hidden = np.empty(2 * max(layer_sizes[1:-1]), dtype=np.float32)
-    out = np.empty(24, dtype=np.float32)
+        banks[0].allocate(rng)
+    noise = rng.normal(0.0, 0.3, (24, config.n_params)).astype(np.float32)
+    slots = [np.stack([banks[0].slot_arrays(0)[0] + row, np.zeros_like(row), np.zeros_like(row)]) for row in noise]
+    for bank in banks:
+        bank.load_arrays(slots, [0] * 24, 24)
     for _ in range(64):
-        x = rng.uniform(-0.5, 1.5, layer_sizes[0]).astype(np.float32)
-        logits_into(params, 24, x, sizes, hidden, out)
-        if out.tobytes() != bank.logits_all(x).tobytes():
+        x = rng.uniform(-0.5, 1.5, layer_sizes[0])
+        if banks[1].logits_all(x).tobytes() != banks[0].logits_all(x).tobytes():
             warnings.warn("the compiled evaluation of all classifiers does not reproduce numpy's bits on this "
                           "machine; evaluation uses numpy", RuntimeWarning, stacklevel=2)
             return False

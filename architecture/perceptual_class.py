@@ -251,26 +251,29 @@ class PerceptualClassStore:
         self._probs_key, self._probs_value = key, value
         return value
 
-    def _raw_all(self, point: np.ndarray) -> np.ndarray:
-        """The bank's outputs of every class at ``point``, kept for the last two points until a weight changes
-        (the cycle's two percepts: a class's flags change between their evaluations, its weights seldom)."""
+    def _cached_raw(self, point: np.ndarray) -> tuple[tuple[int, bytes], np.ndarray | None]:
+        """The cache key of ``point`` and the bank's outputs there if :meth:`_raw_all` still holds them."""
         key = (self._bank.version, point.tobytes())
         for cached_key, value in self._raw:
             if cached_key == key:
-                return value
-        value = self._bank.prob_all(point)
-        value.flags.writeable = False
-        self._raw = [(key, value), *self._raw[:1]]
+                return key, value
+        return key, None
+
+    def _raw_all(self, point: np.ndarray) -> np.ndarray:
+        """The bank's outputs of every class at ``point``, kept for the last two points until a weight changes
+        (the cycle's two percepts: a class's flags change between their evaluations, its weights seldom)."""
+        key, value = self._cached_raw(point)
+        if value is None:
+            value = self._bank.prob_all(point)
+            value.flags.writeable = False
+            self._raw = [(key, value), *self._raw[:1]]
         return value
 
     def _raw_one(self, cid: int, point: np.ndarray) -> float:
         """The bank's output of class ``cid`` at ``point``: from :meth:`_raw_all`'s cache when it holds the point
         (the same bits: ``tests/architecture/test_classifier_store.py``), else one forward of that class."""
-        key = (self._bank.version, point.tobytes())
-        for cached_key, value in self._raw:
-            if cached_key == key:
-                return float(value[cid])
-        return float(self._bank.prob(cid, point[None, :])[0])
+        _, value = self._cached_raw(point)
+        return float(value[cid]) if value is not None else float(self._bank.prob(cid, point[None, :])[0])
 
     def prob(self, cid: int, x: np.ndarray) -> float:
         """Probability of one class on one point."""
