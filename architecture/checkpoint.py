@@ -2,21 +2,25 @@
 
 Format ``emdb.memory.v2`` (written by :class:`CheckpointWriter`, read by :func:`load_memory_into`):
 
-* ``checkpoint.json``: a symbolic link to the current manifest ``checkpoint-<generation>.json``; swapping the
-  link is the single commit point (a link, not a file, is swapped because ext4 flushes a regular file renamed
-  over another one, 1.3 ms per checkpoint here). The manifest holds the graph (every node's state), the
-  run generator's state, the world's ``get_state()``, the loop state (counters, selection and motivation state,
-  how many rows the run files held), the class flags and configs, and it names the data files below.
-* ``bank/slot<k>-<generation>.npy``: one classifier's weights, Adam moments (``(3, n_params)`` float32, the
-  bank's :meth:`~architecture.classifier.ClassifierBank.slot_arrays`). A checkpoint writes a new file only for
-  the slots created or trained since the previous one.
+* ``checkpoint.json``: a symbolic link to the current manifest, ``checkpoint-a.json`` or ``checkpoint-b.json``;
+  swapping the link is the single commit point (a link, not a file, is swapped because ext4 flushes a regular
+  file renamed over another one, 1.3 ms per checkpoint here). The manifest holds the graph (every node's state),
+  the run generator's state, the world's ``get_state()``, the loop state (counters, selection and motivation
+  state, how many rows the run files held), the class flags and configs, and it names the data files below.
+* ``bank/slot<k>-a.npy`` / ``-b.npy``: one classifier's weights, Adam moments (``(3, n_params)`` float32, the
+  bank's :meth:`~architecture.classifier.ClassifierBank.slot_arrays`). A checkpoint writes only the slots
+  created or trained since the previous one.
 * ``points-<generation>.bin``: an append-only log of stored samples (``SAMPLE_DTYPE`` records: class id, label,
   point); the manifest says how many records belong to the checkpoint, so bytes after that are ignored.
 
-A checkpoint is atomic against a kill at any moment: new data files and the new manifest get names no committed
-manifest uses, the link is swapped with ``os.replace``, and files the new manifest no longer names are deleted
-only after the swap. Without ``fsync`` (the default) this survives a killed process, not a
-power loss; :class:`CheckpointConfig` turns ``fsync`` on.
+Each manifest and each slot has two files used in turn (double buffering): a checkpoint rewrites, in place, the
+one the committed manifest does not name, then swaps the link with ``os.replace``. So a kill at any moment leaves
+the committed checkpoint whole, and no file is created or deleted per checkpoint (creating and deleting cost 4-10x
+the rewrite here). Files of other names (an older writer's, a kill's leftovers) are deleted after the swap; the
+unused halves of the pairs when the writer closes. Without ``fsync`` (the default) this survives a killed process,
+not a power loss; :class:`CheckpointConfig` turns ``fsync`` on. The files of a committed checkpoint are rewritten
+by the next checkpoint but one, so a reader must not read a live run's memory folder (copy a stopped or finished
+run's).
 
 The previous format (``graph.json``, ``classifiers.pt`` + ``points.npz``, ``rng.json``, ``world.json``,
 ``loop.json``) is still read; :func:`export_memory` writes it (the torch ``PerceptualMLP`` file) from either.
@@ -42,6 +46,7 @@ from architecture.agent import Agent
 from architecture.classifier import ClassifierConfig
 from architecture.errors import ArchitectureError
 from architecture.memory import LongTermMemory
+from architecture.nodes import Node
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
 from architecture.run_files import CHECKPOINT_FILE, LOOP_FILE
 from architecture.run_files import has_checkpoint as has_checkpoint  # re-exported for readers of memory folders
@@ -52,6 +57,7 @@ LOGGER = logging.getLogger("emdb.checkpoint")
 FORMAT = "emdb.memory.v2"
 MANIFEST_FILE = CHECKPOINT_FILE
 MANIFEST_PREFIX = "checkpoint-"
+PAIR_SUFFIXES = ("a", "b")
 BANK_DIR = "bank"
 POINTS_PREFIX = "points-"
 # the previous format's files (read for old memory folders, written by export_memory)
@@ -108,6 +114,16 @@ class _SlotFile:
     steps: int
 
 
+@dataclass(frozen=True)
+class _NodeText:
+    """A node's last encoding: the node it was read from, its state token and state, and the JSON text."""
+
+    node: Node
+    token: tuple[Any, ...]
+    state: dict[str, Any]
+    text: str
+
+
 def _read_manifest(folder: Path) -> dict[str, Any] | None:
     path = folder / MANIFEST_FILE
     if not path.is_file():
@@ -123,6 +139,38 @@ def _store_of(agent: Agent) -> PerceptualClassStore:
     if not isinstance(store, PerceptualClassStore):
         raise CheckpointError(f"checkpoints need a PerceptualClassStore, the agent has {type(store).__name__}")
     return store
+
+
+def _other_of_pair(stem: str, extension: str, current: str | None) -> str:
+    """The name of the pair ``<stem>-a<extension>`` / ``-b`` that is not ``current``."""
+    first = f"{stem}-{PAIR_SUFFIXES[0]}{extension}"
+    return f"{stem}-{PAIR_SUFFIXES[1]}{extension}" if current == first else first
+
+
+def _in_pair(stem: str, extension: str, name: str) -> bool:
+    return name in {f"{stem}-{suffix}{extension}" for suffix in PAIR_SUFFIXES}
+
+
+def _slot_stem(slot: int) -> str:
+    return f"{BANK_DIR}/slot{slot:05d}"
+
+
+def _rewrite(path: str, chunks: list[bytes | memoryview], *, fsync: bool) -> None:
+    """Writes ``chunks`` as the whole content of ``path``, in place (created if missing, cut to length)."""
+    descriptor = os.open(path, os.O_WRONLY | os.O_CREAT, 0o644)
+    try:
+        total = sum(memoryview(chunk).nbytes for chunk in chunks)
+        written = os.writev(descriptor, chunks)
+        if written < total:  # a short write (not expected for regular files): finish chunk by chunk
+            remaining = memoryview(b"".join(chunks))[written:]
+            while remaining:
+                remaining = remaining[os.write(descriptor, remaining):]
+        if os.fstat(descriptor).st_size > total:
+            os.ftruncate(descriptor, total)
+        if fsync:
+            os.fsync(descriptor)
+    finally:
+        os.close(descriptor)
 
 
 def _unlink(path: str) -> None:
@@ -147,7 +195,7 @@ class CheckpointWriter:
     Args:
         folder: the memory folder (created if missing).
         resume: continue the checkpoint already in ``folder`` (its files are reused); otherwise the first
-            checkpoint writes everything anew, under names the folder's current manifest does not use.
+            checkpoint writes everything anew, into files the folder's current manifest does not name.
         config: how to write.
     """
 
@@ -163,10 +211,13 @@ class CheckpointWriter:
         self._sizes: list[int] = []
         self._points_count = 0
         self._points_file = f"{POINTS_PREFIX}{self._generation + 1:08d}.bin"
+        link = folder / MANIFEST_FILE
+        self._manifest_name: str | None = os.readlink(link) if link.is_symlink() else None
+        self._foreign: set[str] = set()  # files of the folder's manifest while it is not continued
         self._swept = False
         self._configs: tuple[int, dict[str, Any], dict[str, Any]] | None = None
         self._header: tuple[int, bytes] | None = None
-        self._node_json: dict[str, tuple[dict[str, Any], str]] = {}
+        self._node_json: dict[str, _NodeText] = {}
         self._graph_shape: tuple[LongTermMemory, int] | None = None  # the memory and shape _node_json was made on
         self._points_handle: BinaryIO | None = None
         _unlink(self._path(MANIFEST_FILE + ".tmp"))  # a link left by a kill between its creation and the swap
@@ -178,6 +229,8 @@ class CheckpointWriter:
             self._sizes = [int(n) for n in classes["sizes"]]
             self._points_count = int(classes["points_count"])
             self._points_file = str(classes["points_file"])
+        elif manifest is not None:
+            self._foreign = {str(s["file"]) for s in manifest["classes"]["slots"]}
 
     def _path(self, name: str) -> str:
         return self._root + "/" + name  # names are relative and made here
@@ -190,7 +243,9 @@ class CheckpointWriter:
     def _graph_json(self, memory: LongTermMemory) -> str:
         """``json.dumps(memory.state_dict())``, re-encoding only the nodes whose state changed since last time.
 
-        A node whose ``state_is_static`` is not even asked for its state while no node or link was added."""
+        While no node or link was added, a node whose ``state_is_static`` is not asked for anything and the
+        others only for their :meth:`~architecture.nodes.Node.state_token`; after a change of the graph's shape
+        every node's state is read and compared."""
         cache = self._node_json
         graph_shape = self._graph_shape
         same_shape = graph_shape is not None and graph_shape[0] is memory and graph_shape[1] == memory.structure_version
@@ -198,14 +253,23 @@ class CheckpointWriter:
         texts = []
         for node in memory:
             cached = cache.get(node.name)
-            if cached is not None and same_shape and node.state_is_static:
-                texts.append(cached[1])
-                continue
+            if cached is not None and same_shape and cached.node is node:
+                if node.state_is_static:
+                    texts.append(cached.text)
+                    continue
+                token = node.state_token()
+                if token == cached.token:
+                    texts.append(cached.text)
+                    continue
+            else:
+                token = node.state_token()
             state = node.to_state()
-            if cached is None or cached[0] != state:
-                cached = (state, json.dumps(state, separators=_SEPARATORS))
-                cache[node.name] = cached
-            texts.append(cached[1])
+            if cached is None or cached.state != state:
+                cached = _NodeText(node, token, state, json.dumps(state, separators=_SEPARATORS))
+            else:
+                cached = _NodeText(node, token, cached.state, cached.text)
+            cache[node.name] = cached
+            texts.append(cached.text)
         return '{"nodes":[' + ",".join(texts) + "]}"
 
     def _slot_header(self, n_params: int) -> bytes:
@@ -216,7 +280,7 @@ class CheckpointWriter:
             self._header = (n_params, buffer.getvalue())
         return self._header[1]
 
-    def _write_slots(self, store: PerceptualClassStore, generation: int) -> tuple[list[_SlotFile], list[str]]:
+    def _write_slots(self, store: PerceptualClassStore) -> tuple[list[_SlotFile], list[str]]:
         bank = store.bank
         slots = list(self._slots[: bank.n])
         superseded: list[str] = []
@@ -225,16 +289,18 @@ class CheckpointWriter:
             steps = int(all_steps[slot])
             if slot < len(slots) and slots[slot].steps == steps:
                 continue
-            name = f"{BANK_DIR}/slot{slot:05d}-{generation:08d}.npy"
-            with open(self._path(name), "wb") as handle:
-                handle.write(self._slot_header(bank.config.n_params))
-                for row in bank.slot_views(slot):  # the (3, n_params) array of slot_arrays, without a copy
-                    handle.write(row.data)
-                if self.config.fsync:
-                    handle.flush()
-                    os.fsync(handle.fileno())
-            if slot < len(slots):
-                superseded.append(slots[slot].file)
+            stem = _slot_stem(slot)
+            current = slots[slot].file if slot < len(slots) else None
+            name = _other_of_pair(stem, ".npy", current)
+            if name in self._foreign:
+                name = _other_of_pair(stem, ".npy", name)
+            # the (3, n_params) array of slot_arrays, without a copy
+            chunks: list[bytes | memoryview] = [self._slot_header(bank.config.n_params)]
+            chunks += [row.data for row in bank.slot_views(slot)]
+            _rewrite(self._path(name), chunks, fsync=self.config.fsync)
+            if current is not None:
+                if not _in_pair(stem, ".npy", current):
+                    superseded.append(current)
                 slots[slot] = _SlotFile(name, steps)
             else:
                 slots.append(_SlotFile(name, steps))
@@ -268,10 +334,13 @@ class CheckpointWriter:
         return sizes, count
 
     def close(self) -> None:
-        """Closes the samples log (the last checkpoint stays committed; a later :meth:`save` reopens it)."""
+        """Closes the samples log and deletes the files the committed checkpoint does not name (the unused
+        halves of the file pairs). The last checkpoint stays committed; a later :meth:`save` reopens the log."""
         if self._points_handle is not None:
             self._points_handle.close()
             self._points_handle = None
+        if self._generation > 0 and self._manifest_name is not None:
+            self._sweep()
 
     def save(self, agent: Agent, world: WorldLike, rng: np.random.Generator, extra: dict[str, Any]) -> None:
         """Commits a new checkpoint of the whole lifelong memory plus the world, generator and loop state.
@@ -285,7 +354,7 @@ class CheckpointWriter:
         started = time.perf_counter()
         store = _store_of(agent)
         generation = self._generation + 1
-        slots, superseded = self._write_slots(store, generation)
+        slots, superseded = self._write_slots(store)
         sizes, points_count = self._append_samples(store)
         fault_hook("data_written")
         has_points, has_antipoints = store.point_flags()
@@ -303,15 +372,11 @@ class CheckpointWriter:
             "world": world.get_state(),
             "loop": {"agent": agent.state_dict(), **extra},
         }
-        name = f"{MANIFEST_PREFIX}{generation:08d}.json"
-        with open(self._path(name), "w") as handle:
-            head, _, tail = json.dumps(manifest, separators=_SEPARATORS).partition(f'"{_GRAPH_PLACEHOLDER}"')
-            handle.write(head)
-            handle.write(self._graph_json(agent.memory))
-            handle.write(tail)
-            if self.config.fsync:
-                handle.flush()
-                os.fsync(handle.fileno())
+        previous = self._manifest_name
+        name = _other_of_pair(MANIFEST_PREFIX[:-1], ".json", previous)
+        head, _, tail = json.dumps(manifest, separators=_SEPARATORS).partition(f'"{_GRAPH_PLACEHOLDER}"')
+        _rewrite(self._path(name), [head.encode(), self._graph_json(agent.memory).encode(), tail.encode()],
+                 fsync=self.config.fsync)
         fault_hook("manifest_written")
         link = self._path(MANIFEST_FILE + ".tmp")  # absent: removed at start, renamed by every commit
         os.symlink(name, link)
@@ -320,18 +385,21 @@ class CheckpointWriter:
             _fsync_path(self.folder)
         fault_hook("committed")
         self._generation, self._slots, self._sizes, self._points_count = generation, slots, sizes, points_count
-        superseded.append(f"{MANIFEST_PREFIX}{generation - 1:08d}.json")
+        self._manifest_name = name
+        if previous is not None and not _in_pair(MANIFEST_PREFIX[:-1], ".json", previous):
+            superseded.append(previous)
         for old_name in superseded:
             _unlink(self._path(old_name))
         if not self._swept:
             self._sweep()
             self._swept = True
+            self._foreign = set()
         self.seconds += time.perf_counter() - started
 
     def _sweep(self) -> None:
         """Deletes every data or old-format file the committed manifest does not name (left by a kill)."""
         keep = {s.file for s in self._slots}
-        keep |= {self._points_file, f"{MANIFEST_PREFIX}{self._generation:08d}.json"}
+        keep |= {self._points_file, str(self._manifest_name)}
         for path in sorted((self.folder / BANK_DIR).glob("*.npy")):
             if f"{BANK_DIR}/{path.name}" not in keep:
                 path.unlink()

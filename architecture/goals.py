@@ -8,7 +8,6 @@ Rewards are asked for only when the goal was active before the action.
 from __future__ import annotations
 
 import math
-from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
@@ -17,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from architecture.config import LearningConfig
-from architecture.nodes import Node, PNode
+from architecture.nodes import History, Node, PNode
 from architecture.store_api import ClassStore
 
 
@@ -116,19 +115,22 @@ class LearnedSpaceGoal(Goal):
     drive: str = ""
     history_size: int = 300
     min_confidence: float = 0.94
-    history: deque[bool] = field(default_factory=deque)
+    history: History = field(default_factory=History)
     is_learned: bool = False
     drive_flag: float = 0.0
     points: int = 0
     anti_points: int = 0
 
     def __post_init__(self) -> None:
-        self.history = deque(self.history, maxlen=self.history_size)
+        self.history = History(self.history, self.history_size)
 
     @property
     def confidence(self) -> float:
         """True entries over the history's maxlen (so it ramps up slowly, as the reference)."""
-        return sum(self.history) / self.history_size
+        return self.history.true_count / self.history_size
+
+    def state_token(self) -> tuple[Any, ...]:
+        return (*self.__dict__.values(), self.history.appended)
 
     @property
     def learned(self) -> bool:
@@ -188,7 +190,7 @@ class LearnedSpaceGoal(Goal):
     def _restore(self, state: dict[str, Any]) -> None:
         self.space_id, self.drive = int(state["space_id"]), state["drive"]
         self.history_size, self.min_confidence = int(state["history_size"]), float(state["min_confidence"])
-        self.history = deque((bool(v) for v in state["history"]), maxlen=self.history_size)
+        self.history = History(state["history"], self.history_size)
         self.is_learned, self.drive_flag = bool(state["is_learned"]), float(state["drive_flag"])
         self.points, self.anti_points = int(state["points"]), int(state["anti_points"])
 

@@ -8,8 +8,68 @@ reference's inbound-only neighbour lists. Drives live in :mod:`architecture.driv
 from __future__ import annotations
 
 from collections import deque
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
 from typing import Any, ClassVar
+
+
+class History:
+    """A bounded success history: appends only, evicting the oldest entry once ``maxlen`` entries are held.
+
+    It counts its True entries (so a success rate is O(1)) and its appends (:attr:`appended`, which
+    :meth:`Node.state_token` reads instead of the entries). Nothing else can change it in place, so neither
+    count can miss a change.
+
+    Args:
+        entries: the initial entries, oldest first (each read as ``bool``; they count as appended).
+        maxlen: the bound (None: unbounded).
+    """
+
+    __slots__ = ("_entries", "appended", "true_count")
+
+    def __init__(self, entries: Iterable[bool] = (), maxlen: int | None = None) -> None:
+        self._entries: deque[bool] = deque(maxlen=maxlen)
+        self.appended = 0
+        """Entries appended since creation (the initial ones included)."""
+        self.true_count = 0
+        """True entries held now."""
+        self.extend(entries)
+
+    @property
+    def maxlen(self) -> int | None:
+        """The bound (None: unbounded)."""
+        return self._entries.maxlen
+
+    def append(self, entry: bool) -> None:
+        """Adds ``entry`` as the newest entry; the oldest one leaves when the history is full."""
+        entries = self._entries
+        if len(entries) == entries.maxlen and entries[0]:
+            self.true_count -= 1
+        value = bool(entry)
+        entries.append(value)
+        self.true_count += value
+        self.appended += 1
+
+    def extend(self, entries: Iterable[bool]) -> None:
+        """Appends each of ``entries`` in order."""
+        for entry in entries:
+            self.append(entry)
+
+    def __iter__(self) -> Iterator[bool]:
+        return iter(self._entries)
+
+    def __len__(self) -> int:
+        return len(self._entries)
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, History):
+            return NotImplemented
+        return self._entries == other._entries and self.maxlen == other.maxlen
+
+    __hash__ = None  # type: ignore[assignment]  # mutable
+
+    def __repr__(self) -> str:
+        return f"History({list(self._entries)!r}, maxlen={self.maxlen})"
 
 
 @dataclass
@@ -33,6 +93,16 @@ class Node:
     def to_state(self) -> dict[str, Any]:
         """Returns the node as plain values (``kind`` names its class in the registry)."""
         return {"kind": self.kind, "name": self.name, "origin": self.origin, "inbound": dict(self.inbound)}
+
+    def state_token(self) -> tuple[Any, ...]:
+        """A cheap stand-in for :meth:`to_state` in change tests: the values of all the node's attributes.
+
+        Two tokens of the same node compare equal only if its state did not change between them, provided no
+        link was added (``inbound`` is held as the same dict object, so the token does not see a new link;
+        links bump :attr:`architecture.memory.LongTermMemory.structure_version` instead). Kinds holding a
+        :class:`History` add its append count, since the history itself is one mutable object.
+        """
+        return tuple(self.__dict__.values())
 
     def _restore(self, state: dict[str, Any]) -> None:
         """Restores the class-specific fields (the base fields are set by the constructor)."""
@@ -91,14 +161,14 @@ class PNode(Node):
     goal: str = ""
     policy: str = ""
     history_size: int = 100
-    history: deque[bool] = field(default_factory=deque)
+    history: History = field(default_factory=History)
     has_antipoint: bool = False
     subgoal: str = ""
     points: int = 0
     anti_points: int = 0
 
     def __post_init__(self) -> None:
-        self.history = deque(self.history, maxlen=self.history_size)
+        self.history = History(self.history, self.history_size)
 
     @property
     def goal_linked(self) -> bool:
@@ -108,7 +178,10 @@ class PNode(Node):
     @property
     def success_rate(self) -> float:
         """Paper Eq. (1) as the reference computes it: successes over the history's maxlen (not its length)."""
-        return sum(self.history) / self.history_size
+        return self.history.true_count / self.history_size
+
+    def state_token(self) -> tuple[Any, ...]:
+        return (*self.__dict__.values(), self.history.appended)
 
     def record_sample(self, positive: bool) -> None:
         """Books one added sample into the history under the ``learnable`` rule and counts it."""
@@ -129,7 +202,7 @@ class PNode(Node):
     def _restore(self, state: dict[str, Any]) -> None:
         self.class_id, self.goal, self.policy = int(state["class_id"]), state["goal"], state["policy"]
         self.history_size = int(state["history_size"])
-        self.history = deque((bool(v) for v in state["history"]), maxlen=self.history_size)
+        self.history = History(state["history"], self.history_size)
         self.has_antipoint, self.subgoal = bool(state["has_antipoint"]), state["subgoal"]
         self.points, self.anti_points = int(state["points"]), int(state["anti_points"])
 

@@ -5,25 +5,32 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import shutil
 import signal
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
 import torch
 
+from architecture import checkpoint
+from architecture.agent import Agent
 from architecture.checkpoint import (
     BANK_DIR,
     MANIFEST_FILE,
     CheckpointError,
     CheckpointWriter,
+    _store_of,
     export_memory,
     has_checkpoint,
     open_store,
 )
 from architecture.classifier import PerceptualMLP
+from architecture.nodes import History
 from architecture.run import resume, run, run_rng
 from tests.architecture.checkpoint_kill_script import SEED, SHORT, short_config
 from twin.env.factory import make_world
@@ -77,13 +84,11 @@ def test_sigkill_inside_checkpoints_resumes_byte_identical(tmp_path: Path, whole
     assert on_disk == _referenced(memory)  # what the kills left behind is swept
 
 
-def test_checkpoints_write_only_changed_slots(tmp_path: Path, whole: Path) -> None:
+def test_checkpoints_write_only_changed_slots(tmp_path: Path, whole: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     memory = whole / "memory"
     manifest = json.loads((memory / MANIFEST_FILE).read_text())
     slots = manifest["classes"]["slots"]
-    generations = {int(s["file"].rsplit("-", 1)[1].split(".")[0]) for s in slots}
-    assert len(slots) > 5 and len(generations) > 1  # slots not trained lately keep their older files
-    assert manifest["generation"] > max(generations) or manifest["generation"] in generations
+    assert len(slots) > 5
     store = open_store(memory)
     for slot, entry in enumerate(slots):
         arrays = np.load(memory / entry["file"])
@@ -91,7 +96,41 @@ def test_checkpoints_write_only_changed_slots(tmp_path: Path, whole: Path) -> No
         assert store.bank.steps(slot) == entry["steps"]
     writer = CheckpointWriter(memory, resume=True)
     assert writer.generation == manifest["generation"]
+    # a closed writer leaves only the committed halves of the file pairs
     assert sorted(p.name for p in (memory / BANK_DIR).iterdir()) == sorted(Path(s["file"]).name for s in slots)
+    assert sorted(p.name for p in memory.glob("checkpoint-*.json")) == [(memory / MANIFEST_FILE).resolve().name]
+
+    # each checkpoint rewrites exactly the slots created or trained since the previous one, into the half of
+    # the slot's pair the committed manifest does not name
+    rewritten: list[str] = []
+    rewrite = checkpoint._rewrite
+
+    def recorded_rewrite(path: str, *args: Any, **kwargs: Any) -> None:
+        rewritten.append(path)
+        rewrite(path, *args, **kwargs)
+
+    monkeypatch.setattr(checkpoint, "_rewrite", recorded_rewrite)
+    save = CheckpointWriter.save
+    steps_before: list[int] = []
+    counts: list[int] = []
+
+    def checked_save(self: CheckpointWriter, agent: Agent, *args: Any) -> None:
+        bank = _store_of(agent).bank
+        steps = [int(n) for n in bank.step_counts()]
+        expected = {k for k in range(bank.n) if k >= len(steps_before) or steps[k] != steps_before[k]}
+        committed = {k: s.file for k, s in enumerate(self._slots)}
+        rewritten.clear()
+        save(self, agent, *args)
+        slot_files = [Path(p).relative_to(self.folder).as_posix() for p in rewritten if f"/{BANK_DIR}/" in p]
+        assert {int(Path(f).name[4:9]) for f in slot_files} == expected and len(slot_files) == len(expected)
+        assert all(f != committed.get(int(Path(f).name[4:9])) for f in slot_files)
+        steps_before[:] = steps
+        counts.append(len(slot_files))
+
+    monkeypatch.setattr(CheckpointWriter, "save", checked_save)
+    rng = run_rng(SEED)
+    assert run(short_config(tmp_path / "run"), make_world("discrete", SHORT, rng), rng=rng).done
+    assert 0 in counts and max(counts) >= 1 and sum(counts) < len(counts) * max(counts)
 
 
 def test_export_gives_torch_modules_and_an_old_format_folder_that_resumes(tmp_path: Path, whole: Path) -> None:
@@ -132,3 +171,101 @@ def test_export_gives_torch_modules_and_an_old_format_folder_that_resumes(tmp_pa
 def test_export_refuses_its_own_folder(whole: Path) -> None:
     with pytest.raises(CheckpointError, match="memory folder itself"):
         export_memory(whole / "memory", whole / "memory")
+
+
+def test_every_manifest_holds_the_graph_as_the_memory_states_it(tmp_path: Path,
+                                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    # the writer re-encodes only nodes whose state token changed; each committed graph must still be the
+    # memory's whole state_dict at that moment
+    save = CheckpointWriter.save
+    checked: list[int] = []
+
+    def checked_save(self: CheckpointWriter, agent: Agent, *args: Any) -> None:
+        save(self, agent, *args)
+        manifest = json.loads((self.folder / MANIFEST_FILE).read_text())
+        assert manifest["graph"] == json.loads(json.dumps(agent.memory.state_dict())), manifest["generation"]
+        checked.append(manifest["generation"])
+
+    monkeypatch.setattr(CheckpointWriter, "save", checked_save)
+    rng = run_rng(SEED)
+    assert run(short_config(tmp_path / "run"), make_world("discrete", SHORT, rng), rng=rng).done
+    assert len(checked) > 20 and checked == sorted(checked)
+
+
+def test_history_counts_its_entries_and_appends() -> None:
+    history = History([True, False, True], maxlen=3)
+    assert (history.true_count, history.appended, len(history)) == (2, 3, 3)
+    history.append(False)  # evicts the oldest True
+    history.extend([True, True])
+    assert list(history) == [False, True, True]
+    assert (history.true_count, history.appended) == (2, 6)
+    assert history == History([False, True, True], maxlen=3) and history != History([False, True, True])
+
+
+def test_a_fresh_run_leaves_the_folders_committed_checkpoint_whole(tmp_path: Path, whole: Path,
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    # a run started again in a finished run's folder writes its first checkpoint into files the committed
+    # manifest does not name: stopped (here by an exception) after its data files, the old checkpoint is intact
+    again = tmp_path / "again"
+    shutil.copytree(whole, again, symlinks=True)
+    memory = again / "memory"
+    named = _referenced(memory)
+    before = {name: (memory / name).read_bytes() for name in named}
+
+    def fail(phase: str) -> None:
+        if phase == "data_written":
+            raise RuntimeError("stopped inside the first checkpoint")
+
+    monkeypatch.setattr(checkpoint, "fault_hook", fail)
+    rng = run_rng(SEED)
+    with pytest.raises(RuntimeError, match="first checkpoint"):
+        run(short_config(again), make_world("discrete", SHORT, rng), rng=rng)
+    assert _referenced(memory) == named
+    assert {name: (memory / name).read_bytes() for name in named} == before
+    monkeypatch.setattr(checkpoint, "fault_hook", lambda phase: None)
+    rng = run_rng(SEED)
+    assert run(short_config(again), make_world("discrete", SHORT, rng), rng=rng).done
+    for name in RUN_FILES:
+        assert (again / name).read_bytes() == (whole / name).read_bytes(), name
+    on_disk = {str(p.relative_to(memory)) for p in memory.rglob("*") if p.is_file() and not p.is_symlink()}
+    assert on_disk == _referenced(memory)
+
+
+def test_rewrite_finishes_a_short_write(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    path = tmp_path / "file"
+    path.write_bytes(b"x" * 100)  # longer than the new content: cut to length
+    writev = os.writev
+    monkeypatch.setattr(os, "writev", lambda fd, chunks: writev(fd, [bytes(chunks[0])[:3]]))
+    rows = np.arange(6, dtype=np.float32).reshape(2, 3)
+    checkpoint._rewrite(str(path), [b"head", *(row.data for row in rows)], fsync=False)
+    assert path.read_bytes() == b"head" + rows.tobytes()
+
+
+def test_a_folder_with_per_generation_names_resumes_and_is_renamed(tmp_path: Path, whole: Path) -> None:
+    # the previous writer named files by generation (checkpoint-<g>.json, bank/slot<k>-<g>.npy); a stopped run
+    # in that layout resumes to identical files; the manifest and every slot trained since use the pairs' names
+    split = tmp_path / "split"
+    rng = run_rng(SEED)
+    config = dataclasses.replace(short_config(split), stop_after_iterations=150)
+    assert run(config, make_world("discrete", SHORT, rng), rng=rng).interrupted
+    memory = split / "memory"
+    manifest = json.loads((memory / MANIFEST_FILE).read_text())
+    generation = int(manifest["generation"])
+    for entry in manifest["classes"]["slots"]:
+        old_name = entry["file"].replace("-a.npy", f"-{generation:08d}.npy").replace("-b.npy", f"-{generation:08d}.npy")
+        (memory / entry["file"]).rename(memory / old_name)
+        entry["file"] = old_name
+    current = (memory / MANIFEST_FILE).resolve()
+    (memory / MANIFEST_FILE).unlink()
+    current.unlink()
+    old_manifest = f"checkpoint-{generation:08d}.json"
+    (memory / old_manifest).write_text(json.dumps(manifest))
+    (memory / MANIFEST_FILE).symlink_to(old_manifest)
+    _finish(split)
+    for name in RUN_FILES:
+        assert (split / name).read_bytes() == (whole / name).read_bytes(), name
+    on_disk = {str(p.relative_to(memory)) for p in memory.rglob("*") if p.is_file() and not p.is_symlink()}
+    assert on_disk == _referenced(memory)
+    assert (memory / MANIFEST_FILE).resolve().name in {"checkpoint-a.json", "checkpoint-b.json"}
+    renamed = [name for name in on_disk if name.startswith(BANK_DIR) and f"-{generation:08d}." not in name]
+    assert renamed and all(name.endswith(("-a.npy", "-b.npy")) for name in renamed)
