@@ -67,7 +67,8 @@ WORLD_FILE = "world.json"
 LEGACY_FILES = (GRAPH_FILE, RNG_FILE, WORLD_FILE, LOOP_FILE, "classifiers.pt", "points.npz")
 
 
-_SEPARATORS = (",", ":")
+# json.dumps(value, separators=(",", ":")) without building an encoder per call; plain values hold no cycles
+_ENCODE = json.JSONEncoder(separators=(",", ":"), check_circular=False).encode
 _GRAPH_PLACEHOLDER = "@graph@"
 
 
@@ -265,7 +266,7 @@ class CheckpointWriter:
                 token = node.state_token()
             state = node.to_state()
             if cached is None or cached.state != state:
-                cached = _NodeText(node, token, state, json.dumps(state, separators=_SEPARATORS))
+                cached = _NodeText(node, token, state, _ENCODE(state))
             else:
                 cached = _NodeText(node, token, cached.state, cached.text)
             cache[node.name] = cached
@@ -374,7 +375,7 @@ class CheckpointWriter:
         }
         previous = self._manifest_name
         name = _other_of_pair(MANIFEST_PREFIX[:-1], ".json", previous)
-        head, _, tail = json.dumps(manifest, separators=_SEPARATORS).partition(f'"{_GRAPH_PLACEHOLDER}"')
+        head, _, tail = _ENCODE(manifest).partition(f'"{_GRAPH_PLACEHOLDER}"')
         _rewrite(self._path(name), [head.encode(), self._graph_json(agent.memory).encode(), tail.encode()],
                  fsync=self.config.fsync)
         fault_hook("manifest_written")
