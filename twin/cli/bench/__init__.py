@@ -69,9 +69,11 @@ def run_bench(config: BenchConfig) -> dict[str, Any]:
                    bench_train_call(kernel="compiled"), bench_containment(), bench_iteration()]
         for timing in timings:
             print(timing)
-        whole = bench_run("baseline", 750)
-        print(whole)
-        results["mind"] = [vars(t) for t in timings] + [vars(whole)]
+        runs = []
+        for condition in ("baseline", "full"):  # full: the run of issue #14's profile (checkpoint share)
+            runs.append(bench_run(condition, 750))
+            print(runs[-1])
+        results["mind"] = [vars(t) for t in timings] + [vars(r) for r in runs]
     if config.twin:
         from twin.cli.bench.sim import run_twin_benchmarks
 
