@@ -19,8 +19,8 @@ the committed checkpoint whole, and no file is created or deleted per checkpoint
 the rewrite here). Files of other names (an older writer's, a kill's leftovers) are deleted after the swap; the
 unused halves of the pairs when the writer closes. Without ``fsync`` (the default) this survives a killed process,
 not a power loss; :class:`CheckpointConfig` turns ``fsync`` on. The files of a committed checkpoint are rewritten
-by the next checkpoint but one, so a reader must not read a live run's memory folder (copy a stopped or finished
-run's).
+by the next checkpoint but one, so the readers repeat a read during which a checkpoint was committed
+(:func:`_read_stably`): a live run's memory folder reads as one checkpoint.
 
 The previous format (``graph.json``, ``classifiers.pt`` + ``points.npz``, ``rng.json``, ``world.json``,
 ``loop.json``) is still read; :func:`export_memory` writes it (the torch ``PerceptualMLP`` file) from either.
@@ -38,7 +38,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, BinaryIO
+from typing import Any, BinaryIO, TypeVar
 
 import numpy as np
 
@@ -335,12 +335,13 @@ class CheckpointWriter:
         return sizes, count
 
     def close(self) -> None:
-        """Closes the samples log and deletes the files the committed checkpoint does not name (the unused
-        halves of the file pairs). The last checkpoint stays committed; a later :meth:`save` reopens the log."""
+        """Closes the samples log and, if this writer committed a checkpoint, deletes the files that checkpoint
+        does not name (the unused halves of the file pairs). The last checkpoint stays committed; a later
+        :meth:`save` reopens the log."""
         if self._points_handle is not None:
             self._points_handle.close()
             self._points_handle = None
-        if self._generation > 0 and self._manifest_name is not None:
+        if self._swept:  # this writer committed: its manifest names every file to keep
             self._sweep()
 
     def save(self, agent: Agent, world: WorldLike, rng: np.random.Generator, extra: dict[str, Any]) -> None:
@@ -429,12 +430,62 @@ class MemoryFiles:
     manifest: dict[str, Any] | None
 
 
+#: How often a read of a memory folder is repeated when a running writer commits checkpoints during it.
+READ_ATTEMPTS = 20
+
+_Read = TypeVar("_Read")
+
+
+def _committed(folder: Path) -> tuple[str, int] | None:
+    """The committed manifest's file name and generation (-1: unreadable now); None without a manifest link."""
+    try:
+        target = os.readlink(folder / MANIFEST_FILE)
+    except OSError:
+        return None
+    try:
+        generation = int(json.loads((folder / target).read_text())["generation"])
+    except (OSError, ValueError, KeyError, TypeError):
+        generation = -1
+    return target, generation
+
+
+def _read_stably(folder: Path, read: Callable[[], _Read]) -> _Read:
+    """``read()`` of a memory folder, repeated until no checkpoint was committed while it ran.
+
+    A running writer rewrites the files of a committed checkpoint two commits later (the file pairs), so a read
+    that overlaps commits may see torn files: such a read (one that raised ``OSError``, ``EOFError`` or
+    ``ValueError`` included) is discarded and repeated. A folder without a manifest link (the old format) is
+    read once.
+
+    Raises:
+        CheckpointError: a checkpoint was committed during each of :data:`READ_ATTEMPTS` reads.
+    """
+    for _ in range(READ_ATTEMPTS):
+        before = _committed(folder)
+        if before is None:
+            return read()
+        try:
+            value = read()
+        except (OSError, EOFError, ValueError):
+            if before[1] >= 0 and _committed(folder) == before:
+                raise  # nothing was committed meanwhile: the folder itself is damaged
+            continue
+        if before[1] >= 0 and _committed(folder) == before:
+            return value
+    raise CheckpointError(f"{folder}: a checkpoint was committed during each of {READ_ATTEMPTS} reads (a run is "
+                          "writing this memory folder); read it once the run has stopped")
+
+
 def read_memory(folder: Path) -> MemoryFiles:
-    """Reads the non-array parts of a memory folder of either format.
+    """Reads the non-array parts of a memory folder of either format (consistently, even while a run writes it).
 
     Raises:
         CheckpointError: ``folder`` holds no checkpoint.
     """
+    return _read_stably(folder, lambda: _read_memory_once(folder))
+
+
+def _read_memory_once(folder: Path) -> MemoryFiles:
     manifest = _read_manifest(folder)
     if manifest is not None:
         return MemoryFiles(manifest["graph"], manifest["loop"], manifest["rng"], manifest["world"], manifest)
@@ -454,19 +505,22 @@ def read_loop(folder: Path) -> dict[str, Any]:
     return read_memory(folder).loop
 
 
-def _load_store_v2(store: PerceptualClassStore, folder: Path, classes: dict[str, Any]) -> None:
-    saved_bank = ClassifierConfig.from_dict(classes["bank_config"])
-    if saved_bank != store.bank_config:
-        raise CheckpointError(f"{folder}: classifier config mismatch: saved {saved_bank}, store has "
-                              f"{store.bank_config}")
-    saved_class = PerceptualClassConfig.from_dict(classes["class_config"])
-    if not saved_class.same_rules(store.class_config):
-        raise CheckpointError(f"{folder}: perceptual class config mismatch: saved {saved_class}, store has "
-                              f"{store.class_config}")
+@dataclass(frozen=True)
+class _StoreArrays:
+    """The perceptual classes of a format-v2 checkpoint as read from its files (``PerceptualClassStore.restore``)."""
+
+    slots: list[np.ndarray]
+    steps: list[int]
+    points: list[np.ndarray]
+    labels: list[np.ndarray]
+
+
+def _read_store_arrays(folder: Path, classes: dict[str, Any]) -> _StoreArrays:
+    """Reads the slot files and the samples log that the manifest's ``classes`` entry names."""
     slots = [np.load(folder / s["file"], allow_pickle=False) for s in classes["slots"]]
     steps = [int(s["steps"]) for s in classes["slots"]]
     n = len(slots)
-    dtype = sample_dtype(store.bank_config.layer_sizes[0])
+    dtype = sample_dtype(ClassifierConfig.from_dict(classes["bank_config"]).layer_sizes[0])
     count = int(classes["points_count"])
     records = np.fromfile(folder / classes["points_file"], dtype=dtype, count=count)
     if records.shape[0] != count:
@@ -481,17 +535,41 @@ def _load_store_v2(store: PerceptualClassStore, folder: Path, classes: dict[str,
     if [len(p) for p in points] != sizes:
         raise CheckpointError(f"{folder}: samples per class {[len(p) for p in points]} differ from the "
                               f"manifest's {sizes}")
-    store.restore(slots, steps, int(classes["capacity"]), points, labels,
+    return _StoreArrays(slots, steps, points, labels)
+
+
+def _restore_store(store: PerceptualClassStore, folder: Path, classes: dict[str, Any], arrays: _StoreArrays) -> None:
+    """Checks the saved configs against ``store``'s and restores the classes read by :func:`_read_store_arrays`."""
+    saved_bank = ClassifierConfig.from_dict(classes["bank_config"])
+    if saved_bank != store.bank_config:
+        raise CheckpointError(f"{folder}: classifier config mismatch: saved {saved_bank}, store has "
+                              f"{store.bank_config}")
+    saved_class = PerceptualClassConfig.from_dict(classes["class_config"])
+    if not saved_class.same_rules(store.class_config):
+        raise CheckpointError(f"{folder}: perceptual class config mismatch: saved {saved_class}, store has "
+                              f"{store.class_config}")
+    store.restore(arrays.slots, arrays.steps, int(classes["capacity"]), arrays.points, arrays.labels,
                   np.array(classes["has_points"], dtype=bool), np.array(classes["has_antipoints"], dtype=bool))
+
+
+def _read_classes(folder: Path) -> tuple[dict[str, Any] | None, _StoreArrays | None]:
+    """The manifest (format v2; None for the old format) and the classes' arrays it names, read once."""
+    manifest = _read_manifest(folder)
+    return manifest, None if manifest is None else _read_store_arrays(folder, manifest["classes"])
+
+
+def _load_read_store(store: PerceptualClassStore, folder: Path, manifest: dict[str, Any] | None,
+                     arrays: _StoreArrays | None) -> None:
+    if manifest is None or arrays is None:
+        store.load(folder)  # the old format (its writer never rewrites files in place)
+    else:
+        _restore_store(store, folder, manifest["classes"], arrays)
 
 
 def load_store(store: PerceptualClassStore, folder: Path) -> None:
     """Loads the perceptual classes of a memory folder (either format) into ``store`` (configs must match)."""
-    manifest = _read_manifest(folder)
-    if manifest is None:
-        store.load(folder)
-    else:
-        _load_store_v2(store, folder, manifest["classes"])
+    manifest, arrays = _read_stably(folder, lambda: _read_classes(folder))
+    _load_read_store(store, folder, manifest, arrays)
 
 
 def open_store(folder: Path) -> PerceptualClassStore:
@@ -549,9 +627,13 @@ def load_memory_into(agent: Agent, folder: Path, *, with_loop: bool, keep_iterat
     count (which sets the curriculum stage) continues from the memory's with ``keep_iteration``, else it restarts
     at 0 (the curriculum restarts).
     """
-    files = read_memory(folder)
+    def read() -> tuple[MemoryFiles, _StoreArrays | None]:  # graph and classes of the same checkpoint
+        files = _read_memory_once(folder)
+        return files, None if files.manifest is None else _read_store_arrays(folder, files.manifest["classes"])
+
+    files, arrays = _read_stably(folder, read)
     agent.memory = LongTermMemory.from_state_dict(files.graph)
-    load_store(_store_of(agent), folder)
+    _load_read_store(_store_of(agent), folder, files.manifest, arrays)
     state = files.loop["agent"]
     if with_loop:
         agent.load_state_dict(state)

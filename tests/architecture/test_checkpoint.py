@@ -10,6 +10,7 @@ import shutil
 import signal
 import subprocess
 import sys
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -19,6 +20,7 @@ import torch
 
 from architecture import checkpoint
 from architecture.agent import Agent
+from architecture.bootstrap import build_memory
 from architecture.checkpoint import (
     BANK_DIR,
     MANIFEST_FILE,
@@ -27,10 +29,15 @@ from architecture.checkpoint import (
     _store_of,
     export_memory,
     has_checkpoint,
+    load_memory_into,
     open_store,
+    read_loop,
+    read_memory,
+    restore_world_and_rng,
 )
 from architecture.classifier import PerceptualMLP
 from architecture.nodes import History
+from architecture.perceptual_class import PerceptualClassStore
 from architecture.run import resume, run, run_rng
 from tests.architecture.checkpoint_kill_script import SEED, SHORT, short_config
 from twin.env.factory import make_world
@@ -269,3 +276,78 @@ def test_a_folder_with_per_generation_names_resumes_and_is_renamed(tmp_path: Pat
     assert (memory / MANIFEST_FILE).resolve().name in {"checkpoint-a.json", "checkpoint-b.json"}
     renamed = [name for name in on_disk if name.startswith(BANK_DIR) and f"-{generation:08d}." not in name]
     assert renamed and all(name.endswith(("-a.npy", "-b.npy")) for name in renamed)
+
+
+def _stopped_run_with_a_writer(run_dir: Path) -> tuple[Agent, Callable[[], None]]:
+    """A run stopped half way, its mind loaded, and a call that commits one more checkpoint of it (as a live run's
+    writer would, with one more iteration each time)."""
+    config = dataclasses.replace(short_config(run_dir), stop_after_iterations=150)
+    rng = run_rng(SEED)
+    world = make_world("discrete", SHORT, rng)
+    assert run(config, world, rng=rng).interrupted
+    memory = run_dir / "memory"
+    agent = Agent(config.condition, build_memory(config.condition),
+                  PerceptualClassStore(config.classifier, config.perceptual_class, rng), rng)
+    load_memory_into(agent, memory, with_loop=True)
+    restore_world_and_rng(memory, world, rng)
+    writer = CheckpointWriter(memory, resume=True)
+    rows = read_loop(memory)["rows"]
+
+    def commit() -> None:
+        agent.step(world)
+        writer.save(agent, world, rng, {"rows": rows, "stage": int(world.stage)})
+
+    return agent, commit
+
+
+def test_a_read_during_commits_is_repeated_until_it_is_consistent(tmp_path: Path,
+                                                                   monkeypatch: pytest.MonkeyPatch) -> None:
+    # a live run's writer rewrites a committed checkpoint's files two commits later; a reader that overlaps
+    # commits must not mix checkpoints: here two commits happen while the first read loads its slot files
+    agent, commit = _stopped_run_with_a_writer(tmp_path / "run")
+    memory = tmp_path / "run" / "memory"
+    load = np.load
+    calls = 0
+
+    def load_during_commits(*args: Any, **kwargs: Any) -> Any:
+        nonlocal calls
+        calls += 1
+        if calls == 1:
+            commit()
+            commit()
+        return load(*args, **kwargs)
+
+    monkeypatch.setattr(np, "load", load_during_commits)
+    store = _store_of(agent)
+    reader = Agent(agent.condition, build_memory(agent.condition),
+                   PerceptualClassStore(store.bank_config, store.class_config, run_rng(0)), run_rng(0))
+    load_memory_into(reader, memory, with_loop=True)
+    assert calls > store.n_classes  # the first read was discarded and repeated
+    assert reader.iteration == agent.iteration
+    assert json.dumps(reader.memory.state_dict()) == json.dumps(agent.memory.state_dict())
+    for slot in range(store.n_classes):
+        assert _store_of(reader).bank.slot_arrays(slot).tobytes() == store.bank.slot_arrays(slot).tobytes()
+
+
+def test_a_folder_that_keeps_changing_is_refused_with_a_clear_error(tmp_path: Path,
+                                                                     monkeypatch: pytest.MonkeyPatch) -> None:
+    _, commit = _stopped_run_with_a_writer(tmp_path / "run")
+    read = checkpoint._read_memory_once
+
+    def read_during_a_commit(folder: Path) -> checkpoint.MemoryFiles:
+        commit()
+        return read(folder)
+
+    monkeypatch.setattr(checkpoint, "_read_memory_once", read_during_a_commit)
+    with pytest.raises(CheckpointError, match=f"committed during each of {checkpoint.READ_ATTEMPTS} reads"):
+        read_memory(tmp_path / "run" / "memory")
+
+
+def test_a_writer_that_never_committed_deletes_nothing_when_closed(tmp_path: Path, whole: Path) -> None:
+    memory = tmp_path / "memory"
+    shutil.copytree(whole / "memory", memory, symlinks=True)
+    before = sorted(p.relative_to(memory) for p in memory.rglob("*"))
+    for continued in (False, True):
+        CheckpointWriter(memory, resume=continued).close()
+    assert sorted(p.relative_to(memory) for p in memory.rglob("*")) == before
+    assert open_store(memory).n_classes == len(json.loads((memory / MANIFEST_FILE).read_text())["classes"]["slots"])
