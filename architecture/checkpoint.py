@@ -458,7 +458,8 @@ def _read_stably(folder: Path, read: Callable[[], _Read]) -> _Read:
     read once.
 
     Raises:
-        CheckpointError: a checkpoint was committed during each of :data:`READ_ATTEMPTS` reads.
+        CheckpointError: a checkpoint was committed during each of :data:`READ_ATTEMPTS` reads, or a file of the
+            committed checkpoint is damaged (named with the error).
     """
     for _ in range(READ_ATTEMPTS):
         before = _committed(folder)
@@ -466,9 +467,10 @@ def _read_stably(folder: Path, read: Callable[[], _Read]) -> _Read:
             return read()
         try:
             value = read()
-        except (OSError, EOFError, ValueError):
-            if before[1] >= 0 and _committed(folder) == before:
-                raise  # nothing was committed meanwhile: the folder itself is damaged
+        except (OSError, EOFError, ValueError) as error:
+            if _committed(folder) == before:  # nothing was committed meanwhile: the folder itself is damaged
+                raise CheckpointError(f"{folder}: the committed checkpoint {before[0]} (generation {before[1]}) "
+                                      f"cannot be read: {type(error).__name__}: {error}") from error
             continue
         if before[1] >= 0 and _committed(folder) == before:
             return value
@@ -515,9 +517,18 @@ class _StoreArrays:
     labels: list[np.ndarray]
 
 
+def _load_slot(path: Path) -> np.ndarray:
+    """One slot file's ``(3, n_params)`` array (a ValueError names the file)."""
+    try:
+        array: np.ndarray = np.load(path, allow_pickle=False)
+    except (ValueError, EOFError) as error:
+        raise ValueError(f"{path}: {error}") from error
+    return array
+
+
 def _read_store_arrays(folder: Path, classes: dict[str, Any]) -> _StoreArrays:
     """Reads the slot files and the samples log that the manifest's ``classes`` entry names."""
-    slots = [np.load(folder / s["file"], allow_pickle=False) for s in classes["slots"]]
+    slots = [_load_slot(folder / s["file"]) for s in classes["slots"]]
     steps = [int(s["steps"]) for s in classes["slots"]]
     n = len(slots)
     dtype = sample_dtype(ClassifierConfig.from_dict(classes["bank_config"]).layer_sizes[0])

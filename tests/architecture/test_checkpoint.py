@@ -351,3 +351,17 @@ def test_a_writer_that_never_committed_deletes_nothing_when_closed(tmp_path: Pat
         CheckpointWriter(memory, resume=continued).close()
     assert sorted(p.relative_to(memory) for p in memory.rglob("*")) == before
     assert open_store(memory).n_classes == len(json.loads((memory / MANIFEST_FILE).read_text())["classes"]["slots"])
+
+
+def test_a_damaged_memory_folder_raises_its_own_error(tmp_path: Path, whole: Path) -> None:
+    memory = tmp_path / "memory"
+    shutil.copytree(whole / "memory", memory, symlinks=True)
+    (memory / MANIFEST_FILE).resolve().write_text('{"format": "emdb.memory.v2", "gener')  # cut short
+    damaged = r"checkpoint-[ab]\.json \(generation -1\) cannot be read: JSONDecodeError"
+    with pytest.raises(CheckpointError, match=damaged):
+        read_memory(memory)
+    shutil.copytree(whole / "memory", tmp_path / "memory2", symlinks=True)
+    slot = json.loads((tmp_path / "memory2" / MANIFEST_FILE).read_text())["classes"]["slots"][0]["file"]
+    (tmp_path / "memory2" / slot).write_bytes((tmp_path / "memory2" / slot).read_bytes()[:1000])
+    with pytest.raises(CheckpointError, match=rf"generation \d+\) cannot be read: ValueError: .*{slot}"):
+        open_store(tmp_path / "memory2")
