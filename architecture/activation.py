@@ -80,13 +80,20 @@ class ActivationPlan:
 
 
 def _goal_value(inputs: _GoalInputs, activations: dict[str, float], learning: LearningConfig) -> float:
+    # ``max(value, v)`` written as ``v > value`` comparisons: the same result for every float (max keeps the
+    # first argument unless the second is greater), without a call per input
     value = 0.0
+    attenuation = learning.attenuation
     for source, is_goal in inputs.sources:
-        value = max(value, learning.attenuation * activations[source] if is_goal else activations[source])
+        candidate = attenuation * activations[source] if is_goal else activations[source]
+        if candidate > value:
+            value = candidate
     goal = inputs.goal
     if inputs.effect and not goal.learned:
         base = learning.effect_base_activation
-        value = max(value, base + (1.0 - base) * (1.0 - goal.confidence))
+        floor = base + (1.0 - base) * (1.0 - goal.confidence)
+        if floor > value:
+            value = floor
     return value
 
 
@@ -111,12 +118,13 @@ def compute_activations(memory: LongTermMemory, probs: npt.NDArray[np.float64], 
     act: dict[str, float] = {}
     prob_values = probs.tolist()
     for name, kind, node in plan.perceived:
-        if kind == _NEED:
+        if kind == _PNODE:
+            value = prob_values[cast(PNode, node).class_id]
+            act[name] = value if value > 0.0 else 0.0  # max(0.0, value)
+        elif kind == _NEED:
             act[name] = cast(Need, node).weight
-        elif kind == _CONSTANT:
-            act[name] = 1.0
         else:
-            act[name] = max(0.0, prob_values[cast(PNode, node).class_id])
+            act[name] = 1.0
     for drive, needs in plan.drives:
         act[drive.name] = (max([act[s] for s in needs]) if needs else 0.0) * drive.evaluation
     for inputs in plan.goals:

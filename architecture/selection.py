@@ -2,9 +2,28 @@
 
 from __future__ import annotations
 
+from bisect import bisect_right
 from collections.abc import Mapping, Sequence
+from itertools import accumulate
 
 import numpy as np
+
+
+def softmax_cumulative(values: Sequence[float], temperature: float) -> list[float]:
+    """The cumulative softmax probabilities of ``values / temperature`` that ``Generator.choice`` searches.
+
+    numpy's arithmetic on Python floats: the scaled values, their maximum subtracted, numpy's ``exp`` (one call,
+    so its bits on every machine), numpy's sum of the weights (its pairwise order), each weight divided by it,
+    summed in order (``cumsum``) and divided by the last sum. The same float64 values as the array code
+    (``tests/architecture/test_selection.py``) at about a sixth of its per-call cost on a few values.
+    """
+    scaled = [value / temperature for value in values]
+    top = max(scaled)
+    weights = np.exp(np.array([value - top for value in scaled], dtype=np.float64))
+    total = float(weights.sum())
+    cumulative = list(accumulate(weight / total for weight in weights.tolist()))
+    last = cumulative[-1]
+    return [value / last for value in cumulative]
 
 
 def softmax_choice(candidates: Sequence[str], activations: Mapping[str, float], temperature: float,
@@ -12,15 +31,13 @@ def softmax_choice(candidates: Sequence[str], activations: Mapping[str, float], 
     """Draws one of ``candidates`` with probability softmax(activation / temperature), using ``rng``.
 
     The draw is numpy's ``rng.choice(len(candidates), p=weights)`` written out: the cumulative sum of the
-    probabilities divided by its last value, one ``rng.random()``, the first index whose cumulative value exceeds
-    it (``searchsorted`` on the right). That is the same arithmetic and the same single draw, so the same choices,
-    without the argument checks that were three quarters of the call (``tests/architecture/test_selection.py``).
+    probabilities divided by its last value (:func:`softmax_cumulative`), one ``rng.random()``, the first index
+    whose cumulative value exceeds it (``searchsorted`` on the right, here ``bisect_right``). That is the same
+    arithmetic and the same single draw, so the same choices, without the argument checks that were three
+    quarters of the call (``tests/architecture/test_selection.py``). Activations are finite.
     """
-    values = np.array([activations[c] for c in candidates], dtype=np.float64) / temperature
-    weights = np.exp(values - values.max())
-    cumulative = np.cumsum(weights / weights.sum())
-    cumulative /= cumulative[-1]
-    return candidates[int(cumulative.searchsorted(rng.random(), side="right"))]
+    cumulative = softmax_cumulative([activations[c] for c in candidates], temperature)
+    return candidates[bisect_right(cumulative, rng.random())]
 
 
 def argmax_choice(candidates: Sequence[str], activations: Mapping[str, float]) -> str:

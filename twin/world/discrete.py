@@ -152,7 +152,8 @@ class DiscreteEventWorld(TaskWorld):
         """Index of the closest fruit over all fruits (baskets and held included); ties go to the lowest index."""
         if not self.fruits:
             return None
-        return int(np.argmin([f.distance_m for f in self.fruits]))
+        distances = [f.distance_m for f in self.fruits]
+        return distances.index(min(distances))
 
     def situation(self) -> Situation:
         """What the preconditions look at now."""

@@ -129,7 +129,7 @@ def check_percept(values: npt.ArrayLike) -> Percept:
     array = np.asarray(values, dtype=np.float64)
     if array.shape != (PERCEPT_SIZE,):
         raise PerceptError(f"percept shape {array.shape}: expected ({PERCEPT_SIZE},)")
-    for name, value in zip(PERCEPT_FIELDS, array, strict=True):
+    for name, value in zip(PERCEPT_FIELDS, array.tolist(), strict=True):
         if not 0.0 - 1e-9 <= value <= 1.0 + 1e-9:
             raise PerceptError(f"percept field {name}={value:.6g}: outside the allowed range [0, 1]")
     return array
