@@ -610,7 +610,7 @@ def export_memory(folder: Path, out: Path) -> list[Path]:
     """Writes a memory folder (either format) in the previous format into ``out``.
 
     ``out`` gets ``classifiers.pt`` (the torch file: ``torch.load(path)["mlp"][k]`` loads into
-    :class:`~architecture.classifier.PerceptualMLP`), ``points.npz``, ``graph.json``, ``rng.json``,
+    :class:`~architecture.torch_mlp.PerceptualMLP`), ``points.npz``, ``graph.json``, ``rng.json``,
     ``world.json`` and ``loop.json``; it must not be ``folder`` itself.
 
     Returns:

@@ -5,8 +5,9 @@ Dense 128/64/32 ReLU, Dense 1 sigmoid, Adam (lr 1e-3), binary cross-entropy with
 shuffled mini-batches of 50, warm-started forever. Speed design: ``perceptual-class-speed.md`` (numpy with manual
 backprop, Adam on one flat row per classifier, all classifiers stacked in one array, one thread, denormals flushed).
 
-* :class:`PerceptualMLP` is the model's definition and file format (torch); it is used to save and load weights
-  and to check the numpy kernel against torch autograd in the tests.
+* :class:`architecture.torch_mlp.PerceptualMLP` is the model's definition and file format (torch); it is used to
+  save and load weights and to check the numpy kernel against torch autograd in the tests. This module imports
+  torch only where a torch object is made (the bank's state dict and ``.pt`` file), so loading it stays light.
 * :class:`ClassifierBank` holds every classifier's weights in one ``(capacity, n_params)`` float32 array. Row
   layout per layer: the Keras kernel ``(in, out)`` row-major, then the bias ``(out,)``. Its training runs either
   the numpy kernel of this module (:meth:`ClassifierBank._fit`, the default) or the compiled kernel
@@ -33,14 +34,16 @@ import time
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal, get_args
+from typing import TYPE_CHECKING, Any, Literal, get_args
 
 import numpy as np
-import torch
 
 from architecture import runtime
 from architecture.errors import ClassifierConfigError
 from architecture.validation import Validator
+
+if TYPE_CHECKING:  # torch is imported where a torch object is made, not with the bank
+    import torch
 
 FloatArray = np.ndarray
 
@@ -123,31 +126,6 @@ class ClassifierConfig:
         fields = dict(values)
         fields["layer_sizes"] = tuple(int(w) for w in fields["layer_sizes"])
         return cls(**fields)
-
-
-class PerceptualMLP(torch.nn.Module):
-    """The perceptual classifier as a torch module: Linear+ReLU hidden layers, one sigmoid output.
-
-    Its ``state_dict`` keys are ``layers.<k>.weight`` (shape ``(out, in)``) and ``layers.<k>.bias``; the bank
-    file stores one such dict per classifier.
-    """
-
-    def __init__(self, layer_sizes: tuple[int, ...] = ClassifierConfig.layer_sizes) -> None:
-        super().__init__()
-        self.layers = torch.nn.ModuleList(
-            torch.nn.Linear(a, b) for a, b in zip(layer_sizes[:-1], layer_sizes[1:], strict=True))
-
-    def logits(self, x: torch.Tensor) -> torch.Tensor:
-        """Pre-sigmoid output, shape ``(m,)`` for input ``(m, in)``."""
-        for index, layer in enumerate(self.layers):
-            x = layer(x)
-            if index < len(self.layers) - 1:
-                x = torch.relu(x)
-        return x.squeeze(-1)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        """Class probability, shape ``(m,)`` for input ``(m, in)``."""
-        return torch.sigmoid(self.logits(x))
 
 
 def sigmoid(z: FloatArray) -> FloatArray:
@@ -747,7 +725,10 @@ class ClassifierBank:
             self._steps[slot] = steps[slot]
 
     def mlp_state_dict(self, slot: int) -> dict[str, torch.Tensor]:
-        """The slot's weights as a :class:`PerceptualMLP` state dict (copies, weights transposed to (out, in))."""
+        """The slot's weights as a :class:`~architecture.torch_mlp.PerceptualMLP` state dict (copies, weights
+        transposed to (out, in))."""
+        import torch
+
         self._check_slot(slot)
         kernels, biases = self._layout.row_views(self._params[slot])
         state: dict[str, torch.Tensor] = {}
@@ -758,6 +739,8 @@ class ClassifierBank:
 
     def state_dict(self) -> dict[str, Any]:
         """Everything needed for an exact resume: config, per-slot MLP weights, Adam moments and step counts."""
+        import torch
+
         n = self._n
         return {
             "format": self.FORMAT,
@@ -793,8 +776,12 @@ class ClassifierBank:
     def save(self, path: str | Path) -> None:
         """Writes :meth:`state_dict` with ``torch.save``; ``torch.load(path)["mlp"][k]`` loads into
         ``PerceptualMLP``."""
+        import torch
+
         torch.save(self.state_dict(), Path(path))
 
     def load(self, path: str | Path) -> None:
         """Reads a file written by :meth:`save` (``weights_only`` loading)."""
+        import torch
+
         self.load_state_dict(torch.load(Path(path), weights_only=True))

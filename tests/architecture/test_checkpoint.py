@@ -35,10 +35,10 @@ from architecture.checkpoint import (
     read_memory,
     restore_world_and_rng,
 )
-from architecture.classifier import PerceptualMLP
 from architecture.nodes import History
 from architecture.perceptual_class import PerceptualClassStore
 from architecture.run import resume, run, run_rng
+from architecture.torch_mlp import PerceptualMLP
 from tests.architecture.checkpoint_kill_script import SEED, SHORT, short_config
 from twin.env.factory import make_world
 

@@ -8,8 +8,9 @@ import numpy as np
 import pytest
 import torch
 
-from architecture.classifier import ClassifierBank, ClassifierConfig, PerceptualMLP
+from architecture.classifier import ClassifierBank, ClassifierConfig
 from architecture.errors import ClassifierConfigError
+from architecture.torch_mlp import PerceptualMLP
 
 
 def _mlp_from_bank(bank: ClassifierBank, slot: int) -> PerceptualMLP:

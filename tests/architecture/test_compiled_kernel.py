@@ -11,9 +11,10 @@ import numpy as np
 import pytest
 import torch
 
-from architecture.classifier import ClassifierBank, ClassifierConfig, PerceptualMLP
+from architecture.classifier import ClassifierBank, ClassifierConfig
 from architecture.errors import ClassifierConfigError
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
+from architecture.torch_mlp import PerceptualMLP
 
 
 def _box(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:

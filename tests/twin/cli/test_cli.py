@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import pytest
 
 from twin.cli.main import build_parser, main
@@ -24,3 +27,14 @@ def test_bad_input_names_field_and_value(capsys: pytest.CaptureFixture[str]) -> 
 def test_demo_runs_and_summarises(capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["demo", "--trials", "50", "--no-progress"]) == 0
     assert "50 classified" in capsys.readouterr().out
+
+
+def test_commands_that_build_no_mind_load_no_torch() -> None:
+    # the parser, the help and a bad-input error stay light; the first classifier bank brings torch (its
+    # settings: one thread, denormals flushed) before anything trains
+    code = ("import sys; from twin.cli.main import build_parser, main; build_parser(); "
+            "assert main(['run', '--condition', 'bogus']) == 1; "
+            "assert 'torch' not in sys.modules, 'torch loaded without a mind'; "
+            "from architecture.classifier import ClassifierBank; ClassifierBank(); "
+            "import torch; assert torch.get_num_threads() == 1")
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
