@@ -3,6 +3,8 @@ PYTHON ?= python3
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
+# pytest worker processes of `make test` (pytest-xdist; test files are kept whole on one worker)
+TEST_WORKERS ?= auto
 
 .PHONY: reproduce test test-fast test-slow lint bench ros-msgs study-mini clean
 
@@ -16,13 +18,13 @@ $(STAMP): pyproject.toml
 reproduce: $(STAMP)
 	$(BIN)/emdb reproduce --out runs/reproduction
 
-## The whole test suite: lint, types, import layers, fast tests, then the slow physics tests.
+## The whole test suite: lint, types, import layers, the fast and the slow physics tests (in one pytest run over
+## TEST_WORKERS worker processes, one per core by default), then the mini study on both backends.
 test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
 	$(BIN)/lint-imports --no-cache
-	$(BIN)/python -m pytest -m "not slow"
-	$(BIN)/python -m pytest -m slow
+	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 	$(MAKE) study-mini
 
 ## CI's study check: the 2-seed, 200-trial `mini` study on both executor backends, with identical trials.csv files
