@@ -128,6 +128,16 @@ class ClassifierConfig:
         return cls(**fields)
 
 
+def __getattr__(name: str) -> Any:
+    """``PerceptualMLP``, defined in :mod:`architecture.torch_mlp`, stays importable from this module (where it
+    was defined before), loading torch only when it is asked for."""
+    if name == "PerceptualMLP":
+        from architecture.torch_mlp import PerceptualMLP
+
+        return PerceptualMLP
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
 def sigmoid(z: FloatArray) -> FloatArray:
     """Overflow-free logistic function, float64 result."""
     z64 = np.asarray(z, dtype=np.float64)

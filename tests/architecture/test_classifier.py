@@ -217,3 +217,11 @@ def test_classifier_benchmarks_run_and_report() -> None:
                    bench_containment(n_points=64, repeats=3)):
         assert 0.0 < timing.q1_ms <= timing.median_ms <= timing.q3_ms
         assert timing.budget_ms is not None and "median" in str(timing)
+
+
+def test_the_torch_module_is_importable_from_its_old_place_too() -> None:
+    from architecture import classifier, torch_mlp
+
+    assert classifier.PerceptualMLP is torch_mlp.PerceptualMLP
+    with pytest.raises(AttributeError, match="no attribute 'Perceptual'"):
+        _ = classifier.Perceptual
