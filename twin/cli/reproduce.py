@@ -72,8 +72,9 @@ def register(subparsers: Any) -> None:
                         help="conditions to run (default: all three)")
     parser.add_argument("--training-kernel", choices=TRAINING_KERNELS, default=defaults.training_kernel,
                         help="the classifiers' training kernel: numpy (default; the documented reproductions' "
-                             "files byte for byte) or compiled (numba, about half the CPU time, other float32 "
-                             "rounding)")
+                             "files byte for byte) or compiled (numba, other float32 rounding; half the default's time "
+                             "per training call on an AVX-512 Intel machine, no faster on an AVX2 AMD one, "
+                             "docs/benchmarks.md)")
     parser.add_argument("--smoothing", type=int, default=defaults.analysis.smoothing_window_trials,
                         help="Fig. 4 centred moving-average window in trials (default: %(default)s)")
     parser.add_argument("--no-show", dest="show", action="store_false",
