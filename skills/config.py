@@ -7,7 +7,7 @@ import math
 from dataclasses import dataclass
 
 from skills.errors import SkillsConfigError
-from skills.kinematics import TORSO_JOINT
+from skills.joint_names import TORSO_JOINT
 
 
 def _check_positive(name: str, value: object) -> None:

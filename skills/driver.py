@@ -33,7 +33,7 @@ import numpy as np
 import numpy.typing as npt
 
 from skills.errors import LimitViolation, SkillsConfigError, TrajectoryError, UnknownName
-from skills.kinematics import Side
+from skills.joint_names import Side
 
 Array = npt.NDArray[np.float64]
 

@@ -26,9 +26,13 @@ import pinocchio as pin
 
 from skills.errors import SkillsError
 
-Side = Literal["left", "right"]
-SIDES: Final[tuple[Side, Side]] = ("left", "right")
-TORSO_JOINT: Final[str] = "torso_lift_joint"
+# the joint names, re-exported: they were defined here and most of the package imports them from here
+from skills.joint_names import SIDES as SIDES
+from skills.joint_names import TORSO_JOINT as TORSO_JOINT
+from skills.joint_names import Side as Side
+from skills.joint_names import arm_joint_names as arm_joint_names
+from skills.joint_names import chain_joint_names as chain_joint_names
+
 #: The locked, open Hey5 fingers reach 9.5 cm beyond ``hand_X_grasping_frame``: the TCP sits 0.10 m along its x.
 FINGERTIP_OFFSET_M: Final[float] = 0.10
 #: The palm grasp point in ``hand_X_grasping_frame``: 3 cm back from the finger roots (the palm's collision hull
@@ -66,16 +70,6 @@ def example_robot_data_root() -> Path:
 def raw_robot_urdf() -> Path:
     """Returns the installed, unmodified ``tiago_dual.urdf`` (enough for Pinocchio kinematics)."""
     return example_robot_data_root() / ROBOT_URDF_RELATIVE
-
-
-def arm_joint_names(side: Side) -> tuple[str, ...]:
-    """Returns the seven arm joint names of ``side`` from shoulder to wrist."""
-    return tuple(f"arm_{side}_{i}_joint" for i in range(1, 8))
-
-
-def chain_joint_names(side: Side) -> tuple[str, ...]:
-    """Returns the joints that move ``side``'s fingertip: the torso lift, then the seven arm joints."""
-    return (TORSO_JOINT, *arm_joint_names(side))
 
 
 def tip_frame_name(side: Side) -> str:

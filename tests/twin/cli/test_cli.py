@@ -29,12 +29,13 @@ def test_demo_runs_and_summarises(capsys: pytest.CaptureFixture[str]) -> None:
     assert "50 classified" in capsys.readouterr().out
 
 
-def test_commands_that_build_no_mind_load_no_torch() -> None:
-    # the parser, the help and a bad-input error stay light; the first classifier bank brings torch (its
-    # settings: one thread, denormals flushed) before anything trains
+def test_commands_that_build_no_mind_load_no_torch_nor_pinocchio() -> None:
+    # the parser, the help and a bad-input error stay light; the first classifier bank brings torch (its settings:
+    # one thread, denormals flushed) before anything trains
     code = ("import sys; from twin.cli.main import build_parser, main; build_parser(); "
             "assert main(['run', '--condition', 'bogus']) == 1; "
             "assert 'torch' not in sys.modules, 'torch loaded without a mind'; "
+            "assert 'pinocchio' not in sys.modules, 'pinocchio loaded without kinematics'; "
             "from architecture.classifier import ClassifierBank; ClassifierBank(); "
             "import torch; assert torch.get_num_threads() == 1")
     subprocess.run([sys.executable, "-c", code], check=True, capture_output=True, text=True)
