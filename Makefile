@@ -5,6 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 # pytest worker processes of `make test` (pytest-xdist; test files are kept whole on one worker)
 TEST_WORKERS ?= auto
+PYTEST := $(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
 
 .PHONY: reproduce test test-fast test-slow lint bench ros-msgs study-mini clean
 
@@ -24,7 +25,7 @@ test: $(STAMP)
 	$(BIN)/ruff check .
 	$(BIN)/mypy
 	$(BIN)/lint-imports --no-cache
-	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile
+	$(PYTEST)
 	$(MAKE) study-mini
 
 ## CI's study check: the 2-seed, 200-trial `mini` study on both executor backends, with identical trials.csv files
@@ -37,10 +38,10 @@ study-mini: $(STAMP)
 	@echo "mini study: both backends wrote identical trials.csv files"
 
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile -m "not slow"
+	$(PYTEST) -m "not slow"
 
 test-slow: $(STAMP)
-	$(BIN)/python -m pytest -n $(TEST_WORKERS) --dist loadfile -m slow
+	$(PYTEST) -m slow
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
