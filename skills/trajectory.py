@@ -16,6 +16,7 @@ from __future__ import annotations
 import bisect
 import math
 from collections.abc import Sequence
+from typing import Final
 
 import numpy as np
 import ruckig
@@ -23,6 +24,9 @@ import ruckig
 from skills.config import MotionConfig
 from skills.driver import Array, JointLimits, JointTrajectory, TrajectoryPoint
 from skills.errors import SkillsError
+
+#: Nanoseconds per second (ROS 2 times and durations count whole nanoseconds).
+NS_PER_S: Final[int] = 1_000_000_000
 
 #: Joint moves shorter than this (per joint, m or rad) count as no move.
 STILL_M: float = 1e-9
@@ -57,10 +61,16 @@ def path_profile(velocity: float, acceleration: float, jerk: float) -> ruckig.Tr
     return profile
 
 
+def whole_ns(time_s: float) -> float:
+    """``time_s`` rounded to whole nanoseconds: what a ROS ``Duration`` carries, so the time crosses the wire exact."""
+    return round(time_s * NS_PER_S) / NS_PER_S
+
+
 def straight_trajectory(names: Sequence[str], start: Array, goal: Array, limits: JointLimits,
                         motion: MotionConfig) -> JointTrajectory:
     """A jerk-limited, time-optimal trajectory along the straight joint line from ``start`` to ``goal``.
 
+    Point times are whole nanoseconds (:func:`whole_ns`), so a robot behind ROS 2 runs exactly these times.
     Velocities and accelerations stay within ``motion.velocity_scale`` / ``motion.acceleration_scale`` of
     ``limits``; points are ``motion.trajectory_sample_s`` apart and the last one lies on ``goal`` at rest. A move
     with no length is a single point at ``goal`` after one sample period.
@@ -73,14 +83,14 @@ def straight_trajectory(names: Sequence[str], start: Array, goal: Array, limits:
     delta = goal - start
     tolerance = np.array([motion.goal_tolerance_for(n) for n in names])
     if not np.any(np.abs(delta) > STILL_M):
-        return JointTrajectory(tuple(names), (TrajectoryPoint(motion.trajectory_sample_s, goal),), tolerance,
+        return JointTrajectory(tuple(names), (TrajectoryPoint(whole_ns(motion.trajectory_sample_s), goal),), tolerance,
                                motion.goal_time_tolerance_s)
     profile = path_profile(*_path_bounds(delta, limits.subset(names), motion))
     duration = float(profile.duration)
     count = max(1, math.ceil(duration / motion.trajectory_sample_s - 1e-9))
     points = []
     for index in range(1, count + 1):
-        time_s = duration * index / count
+        time_s = whole_ns(duration * index / count)
         s, s_dot, s_ddot = (value[0] for value in profile.at_time(time_s))
         if index == count:
             s, s_dot, s_ddot = 1.0, 0.0, 0.0

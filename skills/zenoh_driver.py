@@ -1,13 +1,17 @@
 """A :class:`skills.driver.RobotDriver` over Zenoh: ``emdb serve``'s twin, or a TIAGo++ behind zenoh-bridge-ros2dds.
 
-Keys and messages are those of :mod:`skills.wire.keys` (ROS 2 topic names without the leading slash, CDR
-payloads). Motion goes out as one ``trajectory_msgs/JointTrajectory`` per controller on
-``<controller>/joint_trajectory``; the result comes from ``joint_states`` (every joint within its goal tolerance
-at or after the last point's time: ``reached``; not by ``goal_time_tolerance_s`` later: ``timed_out``).
+Keys and messages are those of :mod:`skills.wire.keys` (ROS 2 names without the leading slash, CDR payloads).
+Motion goes out as one ``FollowJointTrajectory`` goal per controller (the action's ``send_goal``, ``get_result``
+and ``cancel_goal`` queryables, as zenoh-bridge-ros2dds serves a robot's action); the controllers' result codes
+give the result: all SUCCESSFUL ``reached``, GOAL_TOLERANCE_VIOLATED ``timed_out``, PATH_TOLERANCE_VIOLATED (an
+abort on the path, a safety stop, the simulator's contact monitor) ``collision``, CANCELED ``cancelled``,
+INVALID_GOAL or a rejected goal ``refused_limit``; the final error per joint comes from ``joint_states``.
 
-Clock: against ``emdb serve --clock lockstep`` (found at connect: the ``emdb/lockstep/step`` service answers) the
-driver advances simulated time itself, in chunks, so runs are reproducible; against a real robot (or a realtime
-server) it waits on the robot's ``joint_states``. Every wait has a timeout: a missing reply or
+Clock: against a simulator that offers ``sim/step`` (``emdb serve --clock lockstep``, found at connect) the driver
+advances simulated time itself, in chunks, so runs are reproducible; against a real robot (or a realtime server)
+time is the robot's and the driver waits for the results while it watches ``joint_states``. Where the simulator
+offers ``sim/allowed_contacts`` the driver tells its contact monitor what each move may touch; a real robot has no
+such setting. Every wait has a timeout: a missing reply or
 ``link_timeout_s`` without ``joint_states`` is a lost link (``disconnected`` results, then
 :class:`~skills.errors.DriverDisconnected` until ``connect`` succeeds again). Malformed messages are logged and
 counted in :attr:`ZenohDriver.stats`, never raised.
@@ -24,7 +28,7 @@ import time
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Final, Literal, cast
+from typing import Any, Final, Literal
 
 import numpy as np
 
@@ -48,6 +52,7 @@ from skills.kinematics import SIDES, Side
 from skills.operator import DriverUnderTest, FruitRequest
 from skills.wire import convert, keys
 from skills.wire import messages as m
+from skills.wire.goal_client import GoalSet
 from skills.wire.messages import MalformedMessage, decode, encode, message_class
 from skills.wire.session import DEFAULT_ENDPOINT, Credentials, endpoint_host, zenoh_config
 from skills.wire.urdf_limits import urdf_joint_limits
@@ -55,7 +60,7 @@ from skills.wire.urdf_limits import urdf_joint_limits
 LOG = logging.getLogger("emdb.wire")
 
 ClockChoice = Literal["auto", "lockstep", "realtime"]
-#: Controllers whose joints the driver moves (the hands are attach/release).
+#: Controllers whose joints the driver moves (the twin's hands are attach/release until their fingers move).
 MOTION_CONTROLLERS: Final[tuple[str, ...]] = ("torso_controller", "head_controller", "arm_left_controller",
                                               "arm_right_controller")
 #: Environment variables read by :func:`factory` (the conformance suite's zero-argument factory).
@@ -122,6 +127,7 @@ class ZenohDriver(DriverContextMixin):
         self._names: tuple[str, ...] = ()
         self._stop = threading.Event()
         self._active: tuple[str, ...] = ()
+        self._contact_monitor = False
         self._feedback: tuple[tuple[str, ...], FeedbackCallback] | None = None
         self._lost_reason = ""
         self._revisions: dict[str, int] = {}
@@ -169,6 +175,8 @@ class ZenohDriver(DriverContextMixin):
             self._lockstep = self._probe_lockstep(deadline)
             if self._lockstep:
                 self._step(0.0)
+            self._contact_monitor = self._answers(keys.SIM_ALLOWED_CONTACTS, encode(
+                message_class(m.ALLOWED_CONTACTS)(names=[]), m.ALLOWED_CONTACTS), deadline)
             if not self._wait(lambda: keys.JOINT_STATES in self._latest, deadline - time.monotonic()):
                 raise DriverTimeout(f"the robot at {self.endpoint} sent no joint_states within {timeout_s:g} s")
             urdf = self._query(keys.ROBOT_DESCRIPTION, b"", m.STRING, max(0.1, deadline - time.monotonic()))
@@ -183,18 +191,21 @@ class ZenohDriver(DriverContextMixin):
         LOG.info("connected to %s (%s clock)", self.endpoint, "lockstep" if self._lockstep else "robot")
 
     def _probe_lockstep(self, deadline: float) -> bool:
-        """True when the ``emdb/lockstep/step`` service answers (a query nobody serves returns at once)."""
+        """True when the simulator's ``sim/step`` answers (a query nobody serves returns at once)."""
         if self.config.clock != "auto":
             return self.config.clock == "lockstep"
-        request = encode(message_class(m.STEP_REQUEST)(duration_s=0.0), m.STEP_REQUEST)
+        return self._answers(keys.SIM_STEP, encode(message_class(m.STEP_REQUEST)(duration_s=0.0), m.STEP_REQUEST),
+                             deadline)
+
+    def _answers(self, key: str, request: bytes, deadline: float) -> bool:
+        """True when something answers ``key`` (asked until ``joint_states`` flow, so the peer has declared all)."""
         while time.monotonic() < deadline:
             streaming = keys.JOINT_STATES in self._latest  # then the peer's declarations have arrived too
-            replies = list(self._session.get(keys.STEP, payload=request,
-                                             timeout=max(0.05, deadline - time.monotonic())))
+            replies = list(self._session.get(key, payload=request, timeout=max(0.05, deadline - time.monotonic())))
             if any(r.ok is not None for r in replies):
                 return True
             if streaming:
-                return False  # a robot streaming joint states without the lockstep service
+                return False  # a robot streaming joint states without this key
             time.sleep(0.02)
         return False
 
@@ -289,6 +300,24 @@ class ZenohDriver(DriverContextMixin):
         self._lost_reason = message
         return message
 
+    # the goal client's link (skills.wire.goal_client.Link)
+    def session_or_raise(self) -> Any:
+        """The open session (:class:`DriverDisconnected` without one)."""
+        return self._require()
+
+    def query(self, key: str, payload: bytes, reply_type: str) -> Any:
+        """The decoded reply to a query on ``key``, or None when nothing answered."""
+        return self._query(key, payload, reply_type)
+
+    def lost(self, what: str) -> str:
+        """Drops the link; returns the message saying why."""
+        return self._lost(what)
+
+    def saw_reply(self, attachment: Any) -> None:
+        """Notes the state revision a reply follows (the next reads wait for it)."""
+        with self._changed:
+            self._min_revision = max(self._min_revision, _revision(attachment))
+
     def _require(self) -> Any:
         if self._session is None:
             raise DriverDisconnected(self._lost_reason or f"not connected to {self.endpoint} (call connect)")
@@ -318,19 +347,25 @@ class ZenohDriver(DriverContextMixin):
 
     def _step(self, duration_s: float) -> bool:
         """One lockstep step; False on a lost link."""
-        reply = self._query(keys.STEP, encode(message_class(m.STEP_REQUEST)(duration_s=duration_s), m.STEP_REQUEST),
-                            m.STEP_REPLY, self.config.reply_timeout_s + duration_s * 10.0)
+        reply = self._step_reply(duration_s)
+        self._hand_over_states()
+        return reply is not None
+
+    def _step_reply(self, duration_s: float) -> Any:
+        """One ``sim/step``: its reply once the state it follows has arrived, or None (the link is lost)."""
+        reply = self._query(keys.SIM_STEP, encode(message_class(m.STEP_REQUEST)(duration_s=duration_s),
+                                                  m.STEP_REQUEST), m.STEP_REPLY,
+                            self.config.reply_timeout_s + duration_s * 10.0)
         if reply is None:
-            self._lost("no reply to a lockstep step")
-            return False
+            self._lost("no reply to a sim/step")
+            return None
         clock = convert.seconds(reply.clock)
         if not self._wait(lambda: self._latest_stamp() >= clock - 1e-6, self.config.reply_timeout_s):
-            self._lost("no joint_states after a lockstep step")
-            return False
+            self._lost("no joint_states after a sim/step")
+            return None
         with self._changed:
             self._time_s = max(self._time_s, clock)
-        self._hand_over_states()
-        return True
+        return reply
 
     def add_state_listener(self, listener: Callable[[JointState], None]) -> None:
         """Calls ``listener`` with every ``joint_states`` received (all joints), in the caller's thread.
@@ -416,7 +451,7 @@ class ZenohDriver(DriverContextMixin):
     # ------------------------------------------------------------------ motion
     def execute(self, trajectory: JointTrajectory, allowed_contacts: Sequence[str] = (),
                 feedback: FeedbackCallback | None = None) -> TrajectoryResult:
-        """Publishes ``trajectory`` per controller and follows ``joint_states`` to its result (module docstring)."""
+        """Sends ``trajectory`` as one FollowJointTrajectory goal per controller and waits for the results."""
         self._require()
         names = self._known(trajectory.joint_names)
         start_time = self._time_s
@@ -427,68 +462,66 @@ class ZenohDriver(DriverContextMixin):
         except LimitViolation as error:
             return self._result("refused_limit", names, np.zeros(len(names)), str(error), start_time)
         self._stop.clear()
+        if self._contact_monitor and self._query(keys.SIM_ALLOWED_CONTACTS, encode(message_class(m.ALLOWED_CONTACTS)(
+                names=list(allowed_contacts)), m.ALLOWED_CONTACTS), m.STRING) is None:
+            message = self._lost("no reply from the simulator's contact monitor")
+            return self._result("disconnected", names, np.zeros(len(names)), message, start_time)
         controllers = sorted({c for c in (keys.controller_of(n) for n in names) if c is not None})
         self._active = tuple(controllers)
-        for controller in controllers:
-            part = [n for n in keys.CONTROLLERS[controller] if n in names]
-            msg = convert.trajectory_msg(part, convert.split_trajectory(trajectory, part), start_time)
-            self._publishers[controller].put(encode(msg, m.JOINT_TRAJECTORY))
         self._feedback = (names, feedback) if feedback is not None else None
         try:
+            goals = GoalSet(self, trajectory, start_time if self._lockstep else 0.0)
+            refused = goals.send(controllers)
+            if refused:
+                return self._result(*refused, start_time)
             if self._lockstep:
-                return self._execute_lockstep(trajectory, names, start_time, allowed_contacts)
-            return self._follow(trajectory, names, start_time)
+                status, message = self._run_lockstep(goals)
+            else:
+                status, message = self._run_realtime(goals, trajectory)
+            if status == "disconnected":
+                return self._result(status, names, np.zeros(len(names)), message, start_time)
+            final_error = self.joint_state(names).positions - trajectory.goal
+            return self._result(status, names, final_error, message, start_time)
+        except DriverDisconnected as lost:
+            return self._result("disconnected", names, np.zeros(len(names)), str(lost), start_time)
         finally:
             self._active = ()
             self._feedback = None
             self._hand_over_states()
 
-    def _execute_lockstep(self, trajectory: JointTrajectory, names: tuple[str, ...], start_time: float,
-                          allowed_contacts: Sequence[str]) -> TrajectoryResult:
-        request = message_class(m.EXECUTE_REQUEST)(
-            stamp=convert.ros_time(start_time), joint_names=list(names),
-            goal_tolerance=np.asarray(trajectory.goal_tolerance, dtype=float),
-            goal_time_tolerance_s=trajectory.goal_time_tolerance_s, allowed_contacts=list(allowed_contacts),
-            time_from_start_s=np.array([p.time_from_start_s for p in trajectory.points], dtype=np.float64))
-        budget = self.config.reply_timeout_s + 10.0 * (trajectory.duration_s + trajectory.goal_time_tolerance_s)
-        reply = self._query(keys.EXECUTE, encode(request, m.EXECUTE_REQUEST), m.EXECUTE_REPLY, budget)
-        if reply is None:
-            message = self._lost("no reply to a trajectory execution")
-            return self._result("disconnected", names, np.zeros(len(names)), message, start_time)
-        clock = convert.seconds(reply.clock)
-        if not self._wait(lambda: self._latest_stamp() >= clock - 1e-6, self.config.reply_timeout_s):
-            message = self._lost("no joint_states after a trajectory execution")
-            return self._result("disconnected", names, np.zeros(len(names)), message, start_time)
-        with self._changed:
-            self._time_s = max(self._time_s, clock)
-        status = cast(TrajectoryStatus, str(reply.status))
-        return TrajectoryResult(status, names, np.array(reply.final_error, dtype=np.float64), str(reply.message),
-                                float(reply.duration_s))
-
-    def _follow(self, trajectory: JointTrajectory, names: tuple[str, ...], start_time: float) -> TrajectoryResult:
-        """Realtime: watches ``joint_states`` until the goal is reached, time runs out or the link is lost."""
-        end = start_time + trajectory.duration_s
-        deadline = end + trajectory.goal_time_tolerance_s
-        goal, tolerance = trajectory.goal, trajectory.goal_tolerance
-        error = np.zeros(len(names))
+    def _run_lockstep(self, goals: GoalSet) -> tuple[TrajectoryStatus, str]:
+        """Steps the simulator until the goals end (``stop()`` cancels them between steps)."""
+        cancelled = False
         while True:
-            if not self._wait(self._news(self._state_wall_s), self.config.link_timeout_s):
-                message = self._lost(f"no joint_states for {self.config.link_timeout_s:g} s")
-                return self._result("disconnected", names, error, message, start_time)
-            if self._stop.is_set():
-                self._halt(self._active)
-                return self._result("cancelled", names, error, "stopped by stop()", start_time)
-            state = self.joint_state(names)
-            error = state.positions - goal
-            if self._time_s >= end - 1e-9 and bool(np.all(np.abs(error) <= tolerance)):
-                return self._result("reached", names, error, "", start_time)
-            if self._time_s >= deadline - 1e-9:
-                worst = int(np.argmax(np.abs(error) / tolerance))
-                return self._result("timed_out", names, error, f"{names[worst]} is {error[worst]:+.4f} off its "
-                                    f"goal {trajectory.goal_time_tolerance_s:.2f} s after the end", start_time)
+            if self._stop.is_set() and not cancelled:
+                goals.cancel()
+                cancelled = True
+            reply = self._step_reply(0.0 if cancelled else self.config.lockstep_chunk_s)
+            if reply is None:
+                return "disconnected", self._lost_reason
+            if not reply.executing:
+                break
+        return goals.outcome(self.config.reply_timeout_s, self._stop.is_set())
 
-    def _news(self, seen_wall_s: float) -> Callable[[], bool]:
-        return lambda: self._state_wall_s > seen_wall_s or self._stop.is_set()
+    def _run_realtime(self, goals: GoalSet, trajectory: JointTrajectory) -> tuple[TrajectoryStatus, str]:
+        """Waits for the results on the robot's clock, watching ``joint_states`` (a silent robot is a lost link)."""
+        end = self._time_s + trajectory.duration_s + trajectory.goal_time_tolerance_s + self.config.reply_timeout_s
+        cancelled = False
+        while not goals.done():
+            seen, asked = self._state_wall_s, cancelled
+            if not self._wait(lambda seen=seen, asked=asked: self._state_wall_s > seen or goals.done() or  # type: ignore[misc]
+                              (self._stop.is_set() and not asked), self.config.link_timeout_s):
+                return "disconnected", self._lost(f"no joint_states for {self.config.link_timeout_s:g} s")
+            if self._stop.is_set() and not cancelled:
+                goals.cancel()
+                cancelled = True
+            if self._time_s > end and not cancelled:
+                goals.cancel()
+                cancelled = True
+                end = math.inf
+                LOG.warning("no result %.1f s after the trajectory's end: cancelled its goals",
+                            self.config.reply_timeout_s)
+        return goals.outcome(self.config.reply_timeout_s, self._stop.is_set())
 
     def _result(self, status: TrajectoryStatus, names: tuple[str, ...], error: np.ndarray, message: str,
                 start_time: float) -> TrajectoryResult:
@@ -503,12 +536,13 @@ class ZenohDriver(DriverContextMixin):
                 publisher.put(encode(convert.trajectory_msg([], [], 0.0), m.JOINT_TRAJECTORY))
 
     def stop(self) -> None:
-        """Stops motion now (empty trajectories to the moving controllers); a running ``execute`` is cancelled.
+        """Stops motion: a running ``execute`` cancels its goals and returns ``cancelled``; safe from any thread.
 
-        Safe from any thread and from a feedback callback: it only publishes.
+        Realtime (a real robot): also an empty trajectory to each moving controller at once (ros2_control's stop).
+        Lockstep: the goals are cancelled before the next step, so a run stays reproducible.
         """
         self._stop.set()
-        if self._session is not None:
+        if self._session is not None and not self._lockstep:
             self._halt(self._active or MOTION_CONTROLLERS)
 
     def check_collision(self, names: Sequence[str], positions: np.ndarray, allowed: Sequence[str] = ()) -> str:

@@ -32,8 +32,11 @@ def ros_duration(duration_s: float) -> Any:
 
 
 def seconds(stamp: Any) -> float:
-    """Seconds of a ``Time`` or ``Duration`` message."""
-    return float(stamp.sec) + float(stamp.nanosec) / _NS
+    """Seconds of a ``Time`` or ``Duration`` message: the whole nanoseconds divided once (correctly rounded).
+
+    So a time of whole nanoseconds (``whole_ns``) crosses the wire unchanged: ``seconds(ros_duration(t)) == t``.
+    """
+    return (int(stamp.sec) * _NS + int(stamp.nanosec)) / _NS
 
 
 def header(time_s: float, frame_id: str = BASE_FRAME) -> Any:

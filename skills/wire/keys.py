@@ -1,9 +1,11 @@
 """The Zenoh key layout: ROS 2 names without their leading slash, as zenoh-bridge-ros2dds maps them.
 
 A topic ``/joint_states`` is key ``joint_states``; a controller's ``/arm_left_controller/joint_trajectory`` is
-``arm_left_controller/joint_trajectory``; services become queryables on their names. What a real TIAGo++ has no
-topic or service for (the simulator's lockstep clock, the hands' attach service, the scene operator) lives under
-``emdb/``.
+``arm_left_controller/joint_trajectory``; services become queryables on their names; an action ``/<name>`` becomes
+the queryables ``<name>/_action/send_goal``, ``get_result`` and ``cancel_goal`` and the publications
+``<name>/_action/feedback`` and ``status`` (the bridge's ``route_action_srv``). The simulator's own controls (its
+lockstep clock and contact monitor, as Gazebo offers its world controls) live under ``sim/``; what a real TIAGo++
+has no interface for and the twin still serves (the hands' attach service, the scene operator) under ``emdb/``.
 """
 
 from __future__ import annotations
@@ -35,8 +37,13 @@ SAY: Final[str] = "emdb/say"
 GRASP: Final[str] = "emdb/grasp"
 COLLISION_CHECK: Final[str] = "emdb/check_collision"
 SCENE: Final[str] = "emdb/scene"
-STEP: Final[str] = "emdb/lockstep/step"
-EXECUTE: Final[str] = "emdb/lockstep/execute"
+#: The simulator's controls: let simulated time pass (lockstep), and the objects its contact monitor lets be touched.
+SIM_STEP: Final[str] = "sim/step"
+SIM_ALLOWED_CONTACTS: Final[str] = "sim/allowed_contacts"
+#: Each controller's trajectory action, ``/<controller>/follow_joint_trajectory``.
+FOLLOW_JOINT_TRAJECTORY: Final[str] = "follow_joint_trajectory"
+ACTION_QUERIES: Final[tuple[str, ...]] = ("send_goal", "get_result", "cancel_goal")
+ACTION_TOPICS: Final[tuple[str, ...]] = ("feedback", "status")
 
 
 def trajectory_key(controller: str) -> str:
@@ -47,6 +54,13 @@ def trajectory_key(controller: str) -> str:
 def controller_state_key(controller: str) -> str:
     """The state topic of ``controller`` (``~/controller_state`` of ros2_control's JointTrajectoryController)."""
     return f"{controller}/controller_state"
+
+
+def action_key(controller: str, part: str) -> str:
+    """The key of ``part`` (send_goal, get_result, cancel_goal, feedback, status) of ``controller``'s action."""
+    if part not in ACTION_QUERIES + ACTION_TOPICS:
+        raise ValueError(f"action part {part!r}: expected one of {', '.join(ACTION_QUERIES + ACTION_TOPICS)}")
+    return f"{controller}/{FOLLOW_JOINT_TRAJECTORY}/_action/{part}"
 
 
 def controller_of(joint: str) -> str | None:

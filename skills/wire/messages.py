@@ -1,9 +1,12 @@
 """ROS 2 messages on the wire: rosbags' Humble type store plus the definitions it lacks, and CDR codecs.
 
 The payload of every Zenoh sample and query is a CDR-serialised ROS 2 message (with its 4-byte encapsulation
-header), exactly what zenoh-bridge-ros2dds forwards between DDS and Zenoh. ``control_msgs`` and ``vision_msgs``
-are not in the rosbags store; their Humble definitions are registered from the ``.msg`` text shipped in
-``skills/wire/msg`` (so they are CDR-compatible with a real robot's), as are the project's ``emdb_msgs`` services.
+header), exactly what zenoh-bridge-ros2dds forwards between DDS and Zenoh (a service's or an action's request and
+response are the CDR of the rosidl-generated ``_Request``/``_Response`` types, the goal UUID inside). ``control_msgs``
+(FollowJointTrajectory and the controller state), ``action_msgs``' CancelGoal service and ``vision_msgs`` are not
+in the rosbags store; their Humble definitions are registered from the ``.msg`` text shipped in ``skills/wire/msg``
+(so they are CDR-compatible with a real robot's), as are the project's ``emdb_msgs`` (the simulator's controls and
+the twin's remaining services).
 """
 
 from __future__ import annotations
@@ -17,24 +20,35 @@ from rosbags.typesys.store import Typestore
 
 from skills.errors import SkillsError
 
-#: ``.msg`` file stem -> ROS package, registered in this order (dependencies first).
+#: ``.msg`` file stem -> its full ROS type name, registered in this order (dependencies first).
 CUSTOM_MESSAGES: Final[tuple[tuple[str, str], ...]] = (
-    ("JointTrajectoryControllerState", "control_msgs"),
-    ("ObjectHypothesis", "vision_msgs"),
-    ("ObjectHypothesisWithPose", "vision_msgs"),
-    ("BoundingBox3D", "vision_msgs"),
-    ("Detection3D", "vision_msgs"),
-    ("Detection3DArray", "vision_msgs"),
-    ("ScaleReading", "emdb_msgs"),
-    ("StepRequest", "emdb_msgs"),
-    ("StepReply", "emdb_msgs"),
-    ("ExecuteRequest", "emdb_msgs"),
-    ("ExecuteReply", "emdb_msgs"),
-    ("GraspRequest", "emdb_msgs"),
-    ("GraspReply", "emdb_msgs"),
-    ("CollisionQuery", "emdb_msgs"),
-    ("SceneRequest", "emdb_msgs"),
-    ("SceneReply", "emdb_msgs"),
+    ("JointTrajectoryControllerState", "control_msgs/msg/JointTrajectoryControllerState"),
+    ("JointTolerance", "control_msgs/msg/JointTolerance"),
+    ("JointComponentTolerance", "control_msgs/msg/JointComponentTolerance"),
+    ("FollowJointTrajectory_Goal", "control_msgs/action/FollowJointTrajectory_Goal"),
+    ("FollowJointTrajectory_Result", "control_msgs/action/FollowJointTrajectory_Result"),
+    ("FollowJointTrajectory_Feedback", "control_msgs/action/FollowJointTrajectory_Feedback"),
+    ("FollowJointTrajectory_SendGoal_Request", "control_msgs/action/FollowJointTrajectory_SendGoal_Request"),
+    ("FollowJointTrajectory_SendGoal_Response", "control_msgs/action/FollowJointTrajectory_SendGoal_Response"),
+    ("FollowJointTrajectory_GetResult_Request", "control_msgs/action/FollowJointTrajectory_GetResult_Request"),
+    ("FollowJointTrajectory_GetResult_Response", "control_msgs/action/FollowJointTrajectory_GetResult_Response"),
+    ("FollowJointTrajectory_FeedbackMessage", "control_msgs/action/FollowJointTrajectory_FeedbackMessage"),
+    ("CancelGoal_Request", "action_msgs/srv/CancelGoal_Request"),
+    ("CancelGoal_Response", "action_msgs/srv/CancelGoal_Response"),
+    ("ObjectHypothesis", "vision_msgs/msg/ObjectHypothesis"),
+    ("ObjectHypothesisWithPose", "vision_msgs/msg/ObjectHypothesisWithPose"),
+    ("BoundingBox3D", "vision_msgs/msg/BoundingBox3D"),
+    ("Detection3D", "vision_msgs/msg/Detection3D"),
+    ("Detection3DArray", "vision_msgs/msg/Detection3DArray"),
+    ("ScaleReading", "emdb_msgs/msg/ScaleReading"),
+    ("StepRequest", "emdb_msgs/msg/StepRequest"),
+    ("StepReply", "emdb_msgs/msg/StepReply"),
+    ("AllowedContacts", "emdb_msgs/msg/AllowedContacts"),
+    ("GraspRequest", "emdb_msgs/msg/GraspRequest"),
+    ("GraspReply", "emdb_msgs/msg/GraspReply"),
+    ("CollisionQuery", "emdb_msgs/msg/CollisionQuery"),
+    ("SceneRequest", "emdb_msgs/msg/SceneRequest"),
+    ("SceneReply", "emdb_msgs/msg/SceneReply"),
 )
 
 JOINT_STATE: Final[str] = "sensor_msgs/msg/JointState"
@@ -48,8 +62,20 @@ DETECTIONS: Final[str] = "vision_msgs/msg/Detection3DArray"
 SCALE_READING: Final[str] = "emdb_msgs/msg/ScaleReading"
 STEP_REQUEST: Final[str] = "emdb_msgs/msg/StepRequest"
 STEP_REPLY: Final[str] = "emdb_msgs/msg/StepReply"
-EXECUTE_REQUEST: Final[str] = "emdb_msgs/msg/ExecuteRequest"
-EXECUTE_REPLY: Final[str] = "emdb_msgs/msg/ExecuteReply"
+ALLOWED_CONTACTS: Final[str] = "emdb_msgs/msg/AllowedContacts"
+#: The FollowJointTrajectory action's types (``control_msgs/action/FollowJointTrajectory`` on a real robot).
+FJT: Final[str] = "control_msgs/action/FollowJointTrajectory"
+FJT_GOAL: Final[str] = f"{FJT}_Goal"
+FJT_RESULT: Final[str] = f"{FJT}_Result"
+FJT_FEEDBACK: Final[str] = f"{FJT}_Feedback"
+SEND_GOAL_REQUEST: Final[str] = f"{FJT}_SendGoal_Request"
+SEND_GOAL_RESPONSE: Final[str] = f"{FJT}_SendGoal_Response"
+GET_RESULT_REQUEST: Final[str] = f"{FJT}_GetResult_Request"
+GET_RESULT_RESPONSE: Final[str] = f"{FJT}_GetResult_Response"
+FEEDBACK_MESSAGE: Final[str] = f"{FJT}_FeedbackMessage"
+CANCEL_REQUEST: Final[str] = "action_msgs/srv/CancelGoal_Request"
+CANCEL_RESPONSE: Final[str] = "action_msgs/srv/CancelGoal_Response"
+GOAL_STATUS_ARRAY: Final[str] = "action_msgs/msg/GoalStatusArray"
 GRASP_REQUEST: Final[str] = "emdb_msgs/msg/GraspRequest"
 GRASP_REPLY: Final[str] = "emdb_msgs/msg/GraspReply"
 COLLISION_QUERY: Final[str] = "emdb_msgs/msg/CollisionQuery"
@@ -70,10 +96,11 @@ def msg_text(stem: str) -> str:
 def wire_typestore() -> Typestore:
     """Returns the (cached, shared) type store: ROS 2 Humble plus :data:`CUSTOM_MESSAGES`."""
     store = get_typestore(Stores.ROS2_HUMBLE)
-    for stem, package in CUSTOM_MESSAGES:
-        name = f"{package}/msg/{stem}"
+    for stem, name in CUSTOM_MESSAGES:
         if name not in store.fielddefs:
-            store.register(get_types_from_msg(msg_text(stem), name))
+            # rosbags files ``pkg/srv/Name`` under ``pkg/srv/msg/Name``: keep the ROS name (CDR has no type names)
+            types = get_types_from_msg(msg_text(stem), name)
+            store.register({name: definition for definition in types.values()})
     return store
 
 

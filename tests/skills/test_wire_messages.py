@@ -13,7 +13,8 @@ from skills.wire.messages import MalformedMessage, decode, encode, wire_typestor
 
 def test_missing_standard_types_are_registered_from_msg_text() -> None:
     store = wire_typestore()
-    for name in (m.CONTROLLER_STATE, m.DETECTIONS, "vision_msgs/msg/BoundingBox3D", m.EXECUTE_REQUEST):
+    for name in (m.CONTROLLER_STATE, m.DETECTIONS, "vision_msgs/msg/BoundingBox3D", m.SEND_GOAL_REQUEST,
+                 m.GET_RESULT_RESPONSE, m.FEEDBACK_MESSAGE, m.CANCEL_REQUEST, m.ALLOWED_CONTACTS):
         assert name in store.fielddefs
     field_names = [f[0] for f in store.fielddefs[m.CONTROLLER_STATE][1]]
     assert field_names[:8] == ["header", "joint_names", "reference", "feedback", "error", "output", "desired",

@@ -1,28 +1,32 @@
 """``emdb serve``: the PyBullet twin as a ROS 2 robot on Zenoh (keys as zenoh-bridge-ros2dds lays them out).
 
-The server subscribes each controller's ``<controller>/joint_trajectory`` and publishes ``joint_states``,
-``clock``, each controller's ``controller_state``, ``tf`` (every link in ``base_footprint``), the objects'
+The robot side is a stock TIAGo++'s: each controller's ``FollowJointTrajectory`` action
+(``<controller>/follow_joint_trajectory/_action/{send_goal,get_result,cancel_goal}`` queryables, ``feedback`` and
+``status`` publications; :mod:`twin.wire.goals` runs the goals) and its ``joint_trajectory`` topic, and the
+publications ``joint_states``, ``clock``, each controller's ``controller_state``, ``tf``, the objects'
 ``perception/detections`` (``vision_msgs/Detection3DArray``), ``scale/reading`` and ``button/light``; it answers
-``tf_static`` and ``robot_description`` queries (what the bridge's cache of a transient-local topic answers) and
-the services of :mod:`skills.wire.keys` (``emdb/...``). Every sample and reply carries the state revision as its
-Zenoh attachment, so a client can wait for the state published before a reply (Zenoh does not order a reply
-after samples of other keys).
+``tf_static`` and ``robot_description`` queries. The simulator's own controls are ``sim/step`` (lockstep) and
+``sim/allowed_contacts`` (its contact monitor); the twin's remaining services are under ``emdb/``. Every sample and
+reply carries the state revision as its Zenoh attachment, so a client can wait for the state published before a
+reply (Zenoh does not order a reply after samples of other keys).
 
 All physics runs in the thread that calls :meth:`RobotServer.serve`; Zenoh callbacks only queue work, except an
-empty trajectory (ros2_control's "stop"), which calls the driver's thread-safe ``stop`` at once. Trajectory parts
-published with the same header stamp on several controllers run as one trajectory through the twin's own
-``PyBulletDriver.execute``, so a served run makes exactly the physics calls of an in-process one.
+empty trajectory on a controller's topic (ros2_control's "stop"), which calls the driver's thread-safe ``stop`` at
+once. While a trajectory executes, the action requests (and lockstep steps) are answered from the execute's
+feedback; other requests wait until it ends.
 
-Clock ``lockstep`` (default): simulated time advances only inside the clients' ``emdb/lockstep/step`` and
-``emdb/lockstep/execute`` calls (reproducible runs). ``realtime``: trajectories start when their parts arrive and
-the physics is paced to the wall clock; between them the robot holds. Malformed or unexpected messages are logged
-and counted (:attr:`RobotServer.stats`), never raised.
+Clock ``lockstep`` (default): simulated time advances only inside the clients' ``sim/step`` calls; accepted goals
+start at the next step, and a step ends early when the executing goals end (reproducible runs). ``realtime``:
+goals start when they arrive and the physics is paced to the wall clock; between them the robot holds. No request
+of any shape stops the server: malformed or unexpected messages are logged and counted
+(:attr:`RobotServer.stats`) and answered with an error reply.
 """
 
 from __future__ import annotations
 
 import json
 import logging
+import math
 import queue
 import threading
 import time
@@ -33,27 +37,30 @@ from typing import Any, Final, Literal
 
 import numpy as np
 
-from skills.driver import BASE_FRAME, JointState, JointTrajectory, TrajectoryPoint, TrajectoryResult
-from skills.errors import DriverError, SkillsConfigError
+from skills.driver import BASE_FRAME, JointState
+from skills.errors import DriverError, SkillsConfigError, TrajectoryError
 from skills.kinematics import SIDES
 from skills.trajectory import interpolate
+from skills.wire import actions as a
 from skills.wire import convert, keys
 from skills.wire import messages as m
+from skills.wire.actions import ControllerGoal, GoalRejected
 from skills.wire.messages import MalformedMessage, decode, encode, message_class
 from skills.wire.session import DEFAULT_ENDPOINT, Credentials, require_auth_off_loopback, zenoh_config
 from twin.errors import ConfigError, TwinError
 from twin.sim.embodied import EmbodiedWorld
 from twin.sim.scene import capture_frame
+from twin.wire.goals import PREEMPTED, Goal, GoalBook, Running, judge, merged_trajectory, path_violation
 from twin.wire.scene_service import SceneService
 
 LOG = logging.getLogger("emdb.wire")
 
 ClockMode = Literal["lockstep", "realtime"]
 CLOCK_MODES: Final[tuple[str, ...]] = ("lockstep", "realtime")
-#: Realtime trajectories: the server only follows them (the client judges the goal), so tolerances are open.
-OPEN_TOLERANCE: Final[float] = 1e9
-#: Longest wait of a lockstep execute request for its trajectory parts (they travel as separate samples).
-PARTS_TIMEOUT_S: Final[float] = 2.0
+#: Realtime: how long after a goal arrives the server waits for the other parts of a whole-body move.
+GATHER_S: Final[float] = 0.002
+#: Goals kept on a controller's status topic.
+STATUS_GOALS: Final[int] = 16
 
 
 @dataclass(frozen=True)
@@ -66,32 +73,35 @@ class ServeConfig:
         perception_rate_hz: rate of ``tf``, detections, the setup's sensors and the controller states while the
             robot moves (simulated time); ``joint_states`` and ``clock`` go out at the driver's monitor rate
             during motion, and every state topic after each service call.
+        action_feedback_rate_hz: rate of each executing goal's action feedback (simulated time).
+        default_goal_time_tolerance_s: the goal time tolerance of a goal that gives none (0).
         credentials: authentication of connecting peers.
     """
 
     listen: str = DEFAULT_ENDPOINT
     clock: ClockMode = "lockstep"
     perception_rate_hz: float = 10.0
+    action_feedback_rate_hz: float = 20.0
+    default_goal_time_tolerance_s: float = 1.0
     credentials: Credentials = field(default_factory=Credentials)
 
     def __post_init__(self) -> None:
         if self.clock not in CLOCK_MODES:
             raise ConfigError(f"serve.clock={self.clock!r}: expected one of {', '.join(CLOCK_MODES)}")
-        if isinstance(self.perception_rate_hz, bool) or not isinstance(self.perception_rate_hz, (int, float)) \
-                or not self.perception_rate_hz > 0:
-            raise ConfigError(f"serve.perception_rate_hz={self.perception_rate_hz!r}: expected a number > 0")
+        for name in ("perception_rate_hz", "action_feedback_rate_hz", "default_goal_time_tolerance_s"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+                    or not value > 0:
+                raise ConfigError(f"serve.{name}={value!r}: expected a finite number > 0")
         try:
             require_auth_off_loopback(self.listen, self.credentials)
         except SkillsConfigError as error:
             raise ConfigError(str(error)) from error
 
 
-@dataclass
-class _Part:
-    controller: str
-    stamp_s: float
-    names: tuple[str, ...]
-    points: list[TrajectoryPoint]
+Work = tuple[str, Any]
+#: Work the physics thread does between the feedback calls of an executing trajectory (the rest waits).
+DURING_MOTION: Final[frozenset[str]] = frozenset(("action", "step", "allowed", "trajectory"))
 
 
 class RobotServer:
@@ -108,16 +118,27 @@ class RobotServer:
         self.config = config
         self.scene_service = SceneService(world)
         self.stats: Counter[str] = Counter()
-        self._work: queue.Queue[tuple[str, Any]] = queue.Queue()
-        self._parts: dict[str, _Part] = {}
-        self._parts_changed = threading.Condition()
+        self.book = GoalBook()
+        self._work: queue.Queue[Work] = queue.Queue()
+        self._deferred: list[Work] = []
         self._session: Any = None
         self._handles: list[Any] = []
         self._publishers: dict[str, Any] = {}
-        self._moving: tuple[JointTrajectory, np.ndarray, float] | None = None
+        self._running: Running | None = None
+        self._restart = False
+        self._allowed: tuple[str, ...] = ()
+        self._permit_s = math.inf  # lockstep: an execute may run until this robot time
+        self._step_query: Any = None  # lockstep: the step request answered when the permit is used up
+        self._stopping = threading.Event()
         self._next_perception_s = 0.0
+        self._next_feedback_s = 0.0
         self._wall_origin: tuple[float, float] | None = None
         self._revision = 0  # counts the full state publications; replies carry the revision they follow
+
+    @property
+    def lockstep(self) -> bool:
+        """True when time advances only with the clients' steps."""
+        return self.config.clock == "lockstep"
 
     # ------------------------------------------------------------------ lifecycle
     def start(self) -> None:
@@ -134,40 +155,50 @@ class RobotServer:
         except zenoh.ZError as error:
             raise ConfigError(f"cannot listen on {self.config.listen}: {error}") from error
         session = self._session
-        for key in (keys.JOINT_STATES, keys.CLOCK, keys.TF, keys.DETECTIONS, keys.SCALE, keys.BUTTON_LIGHT,
-                    *(keys.controller_state_key(c) for c in keys.CONTROLLERS)):
+        published = [keys.JOINT_STATES, keys.CLOCK, keys.TF, keys.DETECTIONS, keys.SCALE, keys.BUTTON_LIGHT]
+        for controller in keys.CONTROLLERS:
+            published += [keys.controller_state_key(controller), keys.action_key(controller, "feedback"),
+                          keys.action_key(controller, "status")]
+        for key in published:
             # Block rather than drop when the link is busy: a lockstep client reads the state right after a reply.
             self._publishers[key] = session.declare_publisher(key, congestion_control=zenoh.CongestionControl.BLOCK,
                                                               reliability=zenoh.Reliability.RELIABLE)
         for controller in keys.CONTROLLERS:
             self._handles.append(session.declare_subscriber(
                 keys.trajectory_key(controller), self._trajectory_handler(controller)))
-        lockstep = (keys.STEP, keys.EXECUTE) if self.config.clock == "lockstep" else ()
-        for key in (*lockstep, keys.GRASP, keys.COLLISION_CHECK, keys.SAY, keys.SCENE, keys.ROBOT_DESCRIPTION,
-                    keys.TF_STATIC):
-            self._handles.append(session.declare_queryable(key, self._query_handler(key)))
+            for part in keys.ACTION_QUERIES:
+                self._handles.append(session.declare_queryable(
+                    keys.action_key(controller, part), self._queue_handler("action", (controller, part))))
+        if self.lockstep:
+            self._handles.append(session.declare_queryable(keys.SIM_STEP, self._queue_handler("step", None)))
+        self._handles.append(session.declare_queryable(keys.SIM_ALLOWED_CONTACTS,
+                                                       self._queue_handler("allowed", None)))
+        for key in (keys.GRASP, keys.COLLISION_CHECK, keys.SAY, keys.SCENE, keys.ROBOT_DESCRIPTION, keys.TF_STATIC):
+            self._handles.append(session.declare_queryable(key, self._queue_handler("query", key)))
         self._publish_all()
         LOG.info("serving the twin on %s (%s clock)", self.config.listen, self.config.clock)
 
     def serve(self, stop: threading.Event) -> None:
-        """Runs the physics thread until ``stop`` is set: queued service calls and trajectories, in order.
+        """Runs the physics thread until ``stop`` is set: queued requests and goals, in order.
 
         Lockstep: waits for work. Realtime: between trajectories holds and steps at wall-clock pace.
         """
+        self._stopping = stop
         period = self.driver.monitor_period_s
         while not stop.is_set():
-            try:
-                kind, item = self._work.get(timeout=0.05 if self.config.clock == "lockstep" else 0.0)
-            except queue.Empty:
-                if self.config.clock == "realtime":
+            work = self._next(0.05 if self.lockstep else 0.0)
+            if work is None:
+                if not self.lockstep:
                     self.driver.advance(period)
                     self._pace()
                     self._publish_state()
                 continue
-            if kind == "query":
-                self._answer(*item)
-            elif kind == "trajectory":
-                self._take_part(item)
+            self._guarded(work)
+            if not self.lockstep and any(g.status == a.STATUS_ACCEPTED for g in self.book.active()):
+                time.sleep(GATHER_S)  # the other parts of a whole-body move are right behind
+                while (more := self._next(0.0, DURING_MOTION)) is not None:
+                    self._guarded(more)
+                self._execute()
 
     def close(self) -> None:
         """Undeclares everything and closes the session (the world stays open)."""
@@ -177,6 +208,21 @@ class RobotServer:
         if self._session is not None:
             self._session.close()
             self._session = None
+
+    def _next(self, timeout_s: float, kinds: frozenset[str] | None = None) -> Work | None:
+        """The next work item (deferred ones first); with ``kinds``, others are deferred until the motion ends."""
+        if kinds is None and self._deferred:
+            return self._deferred.pop(0)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                work = self._work.get(timeout=max(0.0, deadline - time.monotonic())) if timeout_s > 0 \
+                    else self._work.get_nowait()
+            except queue.Empty:
+                return None
+            if kinds is None or work[0] in kinds:
+                return work
+            self._deferred.append(work)
 
     def _pace(self) -> None:
         now_wall, now_sim = time.monotonic(), self.driver.time_s()
@@ -188,110 +234,297 @@ class RobotServer:
         elif ahead < -0.5:  # fell behind (a slow step): do not race to catch up
             self._wall_origin = (now_wall, now_sim)
 
-    # ------------------------------------------------------------------ trajectories
+    # ------------------------------------------------------------------ requests
+    def _queue_handler(self, kind: str, what: Any) -> Callable[[Any], None]:
+        def handle(query: Any) -> None:
+            self._work.put((kind, (what, query)))
+        return handle
+
+    def _guarded(self, work: Work) -> None:
+        """Does one work item; whatever it raises is logged, counted and answered, never fatal."""
+        kind, (what, query) = work
+        try:
+            if kind == "query":
+                self._answer(what, query)
+            elif kind == "action":
+                self._on_action(what[0], what[1], query)
+            elif kind == "step":
+                self._on_step(query)
+            elif kind == "allowed":
+                self._on_allowed(query)
+            elif kind == "trajectory":
+                self._accept(None, what, query)
+        except Exception as error:  # noqa: BLE001 - the boundary: no request may stop the server
+            self._count("failed", f"{kind} {what}: {type(error).__name__}: {error}")
+            LOG.debug("request failed", exc_info=True)
+            if kind != "trajectory" and query is not None:
+                self._reply_error(query, f"{type(error).__name__}: {error}")
+
+    def _reply_error(self, query: Any, message: str) -> None:
+        try:
+            query.reply_err(message.encode())
+        except Exception:  # noqa: BLE001 - the peer may be gone
+            LOG.debug("error reply failed", exc_info=True)
+        finally:
+            query.drop()
+
+    def _reply(self, query: Any, key: str, payload: bytes) -> None:
+        try:
+            query.reply(key, payload, attachment=self._stamp())
+        except Exception:  # noqa: BLE001 - the peer may have given up waiting
+            LOG.debug("reply on %s failed", key, exc_info=True)
+        finally:
+            query.drop()
+
+    @staticmethod
+    def _payload(query: Any) -> bytes:
+        return query.payload.to_bytes() if query.payload is not None else b""
+
+    # ------------------------------------------------------------------ the controllers' actions
     def _trajectory_handler(self, controller: str) -> Callable[[Any], None]:
         def handle(sample: Any) -> None:
             try:
                 msg = decode(sample.payload.to_bytes(), m.JOINT_TRAJECTORY)
-                part = _Part(controller, convert.seconds(msg.header.stamp), tuple(msg.joint_names),
-                             convert.points_from_msg(msg))
-            except (MalformedMessage, ValueError) as error:
-                self._count("malformed", f"{keys.trajectory_key(controller)}: {error}")
+                if not msg.points:
+                    self.driver.stop()  # ros2_control: an empty trajectory stops the controller (thread-safe)
+                    self._work.put(("action", ((controller, "halt"), None)))
+                    return
+                names, points = a.trajectory_goal(msg, keys.CONTROLLERS[controller])
+            except (MalformedMessage, GoalRejected, ValueError) as error:
+                self._count("malformed" if isinstance(error, MalformedMessage) else "rejected",
+                            f"{keys.trajectory_key(controller)}: {error}")
                 return
-            unknown = [n for n in part.names if n not in keys.CONTROLLERS[controller]]
-            if unknown:
-                self._count("rejected", f"{keys.trajectory_key(controller)}: joints {unknown} are not its joints")
-                return
-            if not part.points:
-                self.driver.stop()  # thread-safe: a running execute returns cancelled
-            if self.config.clock == "lockstep":
-                with self._parts_changed:
-                    if part.points:
-                        self._parts[controller] = part
-                    else:
-                        self._parts.pop(controller, None)
-                    self._parts_changed.notify_all()
-            else:
-                self._work.put(("trajectory", part))
+            goal = ControllerGoal(names, points, convert.seconds(msg.header.stamp), np.full(len(names), np.inf),
+                                  np.full(len(names), np.inf), 0.0)
+            self._work.put(("trajectory", ((controller, goal), None)))
         return handle
 
-    def _take_part(self, part: _Part) -> None:
-        with self._parts_changed:
-            if not part.points:
-                self._parts.pop(part.controller, None)
+    def _on_action(self, controller: str, part: str, query: Any) -> None:
+        if part == "halt":
+            for active in self.book.active(controller):
+                self._cancel(active, "stopped by an empty trajectory")
+            return
+        payload = self._payload(query)
+        if part == "send_goal":
+            try:
+                uuid, request = a.parse_goal(payload, keys.CONTROLLERS[controller])
+                if self.book.get(uuid) is not None:
+                    raise GoalRejected(f"goal_id {uuid.hex()} was used before")
+            except MalformedMessage as error:
+                self._count("malformed", f"{keys.action_key(controller, part)}: {error}")
+                self._reply_error(query, str(error))
                 return
-            self._parts[part.controller] = part
-        if self.config.clock == "realtime":
-            time.sleep(0.002)  # the other parts of a whole-body trajectory are right behind
-            while True:
-                try:
-                    kind, item = self._work.get_nowait()
-                except queue.Empty:
-                    break
-                if kind == "trajectory" and item.points and item.stamp_s == part.stamp_s:
-                    with self._parts_changed:
-                        self._parts[item.controller] = item
-                else:
-                    self._work.put((kind, item))
-                    break
-            names = tuple(n for p in self._parts.values() if p.stamp_s == part.stamp_s for n in p.names)
-            self._run(part.stamp_s, names, np.full(len(names), OPEN_TOLERANCE), 0.0, ())
+            except GoalRejected as error:
+                self._count("rejected", f"{keys.action_key(controller, part)}: {error}")
+                self._reply(query, keys.action_key(controller, part),
+                            a.send_goal_response(False, self.driver.time_s()))
+                return
+            self._accept(uuid, (controller, request), query)
+        elif part == "get_result":
+            uuid = a.uuid_bytes(decode(payload, m.GET_RESULT_REQUEST).goal_id)
+            found = self.book.get(uuid)
+            if found is None:
+                self._reply(query, keys.action_key(controller, part),
+                            a.get_result_response(0, a.INVALID_GOAL, f"unknown goal {uuid.hex()}"))
+            elif found.active:
+                found.waiters.append(query)
+            else:
+                self._reply(query, keys.action_key(controller, part),
+                            a.get_result_response(found.status, found.error_code, found.error_string))
+        elif part == "cancel_goal":
+            self._on_cancel(controller, decode(payload, m.CANCEL_REQUEST), query)
 
-    def _merged(self, stamp_s: float, names: tuple[str, ...], tolerance: np.ndarray, time_tolerance_s: float,
-                exact_times_s: tuple[float, ...] = ()) -> JointTrajectory:
-        def parts() -> list[_Part]:
-            return [p for p in self._parts.values() if abs(p.stamp_s - stamp_s) < 1e-6]
+    def _accept(self, uuid: bytes | None, what: tuple[str, ControllerGoal], query: Any) -> None:
+        controller, request = what
+        for old in self.book.active(controller):  # the new goal preempts the controller's current one
+            self._end(old, a.STATUS_CANCELED, a.INVALID_GOAL, PREEMPTED)
+        goal = Goal(uuid, controller, request, self.driver.time_s(), self._allowed)
+        self.book.add(goal)
+        if query is not None:
+            self._reply(query, keys.action_key(controller, "send_goal"), a.send_goal_response(True, goal.accepted_s))
+        self._publish_status(controller)
+        if self._running is not None:
+            self._request_restart()
 
-        with self._parts_changed:  # the parts may still be on their way when the execute request arrives
-            self._parts_changed.wait_for(lambda: sorted(n for p in parts() for n in p.names) == sorted(names),
-                                         timeout=PARTS_TIMEOUT_S)
-            found = parts()
-            for part in found:
-                self._parts.pop(part.controller, None)
-        have = [n for p in found for n in p.names]
-        if sorted(have) != sorted(names):
-            raise ValueError(f"execute: joints {list(names)} but the trajectory parts stamped {stamp_s:.6f} s "
-                             f"cover {have}")
-        times = [[pt.time_from_start_s for pt in p.points] for p in found]
-        if any(t != times[0] for t in times):
-            raise ValueError("execute: the controllers' parts have different point times")
-        if exact_times_s:  # the same times unrounded (a Duration carries nanoseconds)
-            if len(exact_times_s) != len(times[0]) or any(abs(a - b) > 1e-9 for a, b in zip(
-                    exact_times_s, times[0], strict=True)):
-                raise ValueError("execute: time_from_start_s does not match the published points' times")
-            times = [list(exact_times_s)]
-        index = {n: (p, p.names.index(n)) for p in found for n in p.names}
+    def _on_cancel(self, controller: str, request: Any, query: Any) -> None:
+        uuid = a.uuid_bytes(request.goal_info.goal_id)
+        before_s = convert.seconds(request.goal_info.stamp)
+        chosen: list[Goal] = []
+        code = a.CANCEL_ERROR_NONE
+        if uuid != a.ZERO_UUID:
+            found = self.book.get(uuid)
+            if found is None or found.controller != controller:
+                code = a.CANCEL_ERROR_UNKNOWN_GOAL_ID
+            elif not found.active:
+                code = a.CANCEL_ERROR_GOAL_TERMINATED
+            else:
+                chosen.append(found)
+        if uuid == a.ZERO_UUID or before_s > 0:
+            chosen += [g for g in self.book.active(controller) if g not in chosen and
+                       (before_s == 0 and uuid == a.ZERO_UUID or g.accepted_s <= before_s)]
+        for goal in chosen:
+            self._cancel(goal, "cancelled")
+        self._reply(query, keys.action_key(controller, "cancel_goal"),
+                    a.cancel_response(code if not chosen else a.CANCEL_ERROR_NONE,
+                                      [(g.uuid or a.ZERO_UUID, g.accepted_s) for g in chosen]))
 
-        def column(values: list[np.ndarray | None]) -> np.ndarray | None:
-            if any(v is None for v in values):
-                return None
-            return np.array([v[index[n][1]] for v, n in zip(values, names, strict=True)])  # type: ignore[index]
+    def _cancel(self, goal: Goal, why: str) -> None:
+        if self._running is not None and goal in self._running.goals:
+            goal.status = a.STATUS_CANCELING
+            goal.error_string = why
+            self._publish_status(goal.controller)
+            self._request_restart()
+        else:
+            self._end(goal, a.STATUS_CANCELED, a.SUCCESSFUL, why)
 
-        points = []
-        for k, time_s in enumerate(times[0]):
-            at = [index[n][0].points[k] for n in names]
-            positions = column([p.positions for p in at])
-            assert positions is not None
-            points.append(TrajectoryPoint(time_s, positions, column([p.velocities for p in at]),
-                                          column([p.accelerations for p in at])))
-        return JointTrajectory(names, tuple(points), tolerance, time_tolerance_s)
+    def _end(self, goal: Goal, status: int, code: int, why: str, publish: bool = True) -> None:
+        """Makes ``goal`` terminal and answers its ``get_result`` requests."""
+        running = self._running is not None and goal in self._running.goals
+        goal.end(status, code, why)
+        if running:
+            self._request_restart()
+        if publish:
+            self._notify(goal)
 
-    def _run(self, stamp_s: float, names: tuple[str, ...], tolerance: np.ndarray, time_tolerance_s: float,
-             allowed: tuple[str, ...], exact_times_s: tuple[float, ...] = ()) -> TrajectoryResult:
-        trajectory = self._merged(stamp_s, names, tolerance, time_tolerance_s, exact_times_s)
-        self._moving = (trajectory, self.driver.joint_state(names).positions, self.driver.time_s())
-        try:
-            return self.driver.execute(trajectory, allowed, feedback=self._feedback)
-        finally:
-            self._moving = None
-            self._publish_all()
+    def _notify(self, goal: Goal) -> None:
+        waiters, goal.waiters = goal.waiters, []
+        for query in waiters:
+            self._reply(query, keys.action_key(goal.controller, "get_result"),
+                        a.get_result_response(goal.status, goal.error_code, goal.error_string))
+        self._publish_status(goal.controller)
+
+    def _request_restart(self) -> None:
+        """Stops the running execute so that its goals regroup (thread-safe stop; the physics thread's own)."""
+        self._restart = True
+        self.driver.stop()
+
+    def _execute(self) -> None:
+        """Runs the active goals until none is left (regrouping whenever the set changes)."""
+        while not self._stopping.is_set():
+            for goal in self.book.active():
+                if goal.status == a.STATUS_CANCELING:
+                    self._end(goal, a.STATUS_CANCELED, a.SUCCESSFUL, goal.error_string or "cancelled")
+            group = self.book.active()
+            if not group:
+                break
+            now = self.driver.time_s()
+            state = self.driver.joint_state()
+            measured = dict(zip(state.names, state.positions, strict=True))
+            try:
+                trajectory = merged_trajectory(group, now, measured, self.driver.control_period_s,
+                                               self.config.default_goal_time_tolerance_s)
+            except (TrajectoryError, ValueError) as error:
+                for goal in group:
+                    self._end(goal, a.STATUS_ABORTED, a.INVALID_GOAL, f"cannot run the goals together: {error}")
+                break
+            allowed = tuple(sorted({n for g in group for n in g.allowed}))
+            for goal in group:
+                if math.isnan(goal.start_s):
+                    goal.start_s = now
+                goal.status = a.STATUS_EXECUTING
+            for controller in {g.controller for g in group}:
+                self._publish_status(controller)
+            self._running = Running(group, trajectory, np.array([measured[n] for n in trajectory.joint_names]),
+                                    now, allowed)
+            self._restart = False
+            try:
+                result = self.driver.execute(trajectory, allowed, feedback=self._feedback)
+            finally:
+                self._running = None
+            if self._restart:
+                continue
+            judge(group, trajectory, result)
+            self._publish_all()  # the final state before the results, so a client reads it after them
+            for goal in group:
+                self._notify(goal)
+            break
+        self._publish_all()
+        if self._step_query is not None:
+            self._reply_step(executing=False)
 
     def _feedback(self, state: JointState) -> None:
-        if self.config.clock == "realtime":
+        """Between the monitor periods of an execute: publish, check path tolerances, take requests, wait for steps."""
+        if not self.lockstep:
             self._pace()
         self._publish_state()
-        if self.driver.time_s() + 1e-9 >= self._next_perception_s:
+        now = self.driver.time_s()
+        if now + 1e-9 >= self._next_perception_s:
             self._publish_perception()
+        running = self._running
+        if running is not None:
+            if now + 1e-9 >= self._next_feedback_s:
+                self._publish_action_feedback(running, state, now)
+            for goal, why in path_violation(running, state.names, state.positions, now):
+                self._end(goal, a.STATUS_ABORTED, a.PATH_TOLERANCE_VIOLATED, why)
+        while (work := self._next(0.0, DURING_MOTION)) is not None:
+            self._guarded(work)
+        if self.lockstep:
+            self._wait_for_permit()
+
+    def _wait_for_permit(self) -> None:
+        """Lockstep: once the step's time is used up, answer it and wait for the next (or a change of plan)."""
+        while not self._restart and not self._stopping.is_set() and \
+                self.driver.time_s() + 1e-9 >= self._permit_s:
+            if self._step_query is not None:
+                self._reply_step(executing=True)
+            work = self._next(0.05, DURING_MOTION)
+            if work is not None:
+                self._guarded(work)
+
+    def _publish_action_feedback(self, running: Running, state: JointState, now: float) -> None:
+        desired, _ = interpolate(running.trajectory, running.start_positions, now - running.start_s)
+        wanted = dict(zip(running.trajectory.joint_names, desired, strict=True))
+        index = {n: i for i, n in enumerate(state.names)}
+        for goal in running.goals:
+            if goal.uuid is None or not goal.active:
+                continue
+            names = goal.goal.names
+            rows = [index[n] for n in names]
+            self._publishers[keys.action_key(goal.controller, "feedback")].put(a.feedback_message(
+                goal.uuid, now, names, np.array([wanted[n] for n in names]), state.positions[rows],
+                state.velocities[rows]), attachment=self._stamp())
+        self._next_feedback_s = now + 1.0 / self.config.action_feedback_rate_hz
+
+    def _publish_status(self, controller: str) -> None:
+        goals = self.book.of(controller)[-STATUS_GOALS:]
+        self._publishers[keys.action_key(controller, "status")].put(
+            a.status_array([(g.uuid or a.ZERO_UUID, g.accepted_s, g.status) for g in goals]),
+            attachment=self._stamp())
+
+    # ------------------------------------------------------------------ the simulator's controls
+    def _on_step(self, query: Any) -> None:
+        duration = float(decode(self._payload(query), m.STEP_REQUEST).duration_s)
+        if not math.isfinite(duration) or duration < 0:
+            raise ValueError(f"sim/step duration_s={duration!r}: expected a finite number >= 0")
+        if self._step_query is not None:  # a step sent while another waits: the first is done
+            self._reply_step(executing=self._running is not None)
+        self._step_query = query
+        self._permit_s = self.driver.time_s() + duration
+        if self._running is not None:
+            if duration == 0:
+                self._reply_step(executing=True)
+            return  # the execute's feedback goes on until the permit
+        if any(g.status == a.STATUS_ACCEPTED for g in self.book.active()):
+            self._execute()
+            return
+        if duration > 0:
+            self.driver.advance(duration)
+        self._publish_all()
+        self._reply_step(executing=False)
+
+    def _reply_step(self, executing: bool) -> None:
+        query, self._step_query = self._step_query, None
+        if query is None:
+            return
+        if executing:
+            self._publish_all()
+        self._reply(query, keys.SIM_STEP, encode(message_class(m.STEP_REPLY)(
+            clock=convert.ros_time(self.driver.time_s()), executing=executing), m.STEP_REPLY))
+
+    def _on_allowed(self, query: Any) -> None:
+        names = tuple(str(n) for n in decode(self._payload(query), m.ALLOWED_CONTACTS).names)
+        self._allowed = names
+        self._reply(query, keys.SIM_ALLOWED_CONTACTS, encode(message_class(m.STRING)(data=""), m.STRING))
 
     # ------------------------------------------------------------------ publishing
     def _put(self, key: str, message: object, type_name: str) -> None:
@@ -310,10 +543,10 @@ class RobotServer:
         measured = dict(zip(state.names, state.positions, strict=True))
         speed = dict(zip(state.names, state.velocities, strict=True))
         reference = dict(measured)
-        if self._moving is not None:
-            trajectory, start, start_s = self._moving
-            desired, _ = interpolate(trajectory, start, state.stamp_s - start_s)
-            reference.update(zip(trajectory.joint_names, desired, strict=True))
+        running = self._running
+        if running is not None:
+            desired, _ = interpolate(running.trajectory, running.start_positions, state.stamp_s - running.start_s)
+            reference.update(zip(running.trajectory.joint_names, desired, strict=True))
         for name, joints in keys.CONTROLLERS.items():
             if not all(j in measured for j in joints):
                 continue  # the twin's hands have no joints: attach and release are services
@@ -341,55 +574,23 @@ class RobotServer:
         self._publish_perception()
 
     # ------------------------------------------------------------------ services
-    def _query_handler(self, key: str) -> Callable[[Any], None]:
-        def handle(query: Any) -> None:
-            self._work.put(("query", (key, query)))
-        return handle
-
     def _answer(self, key: str, query: Any) -> None:
-        payload = query.payload.to_bytes() if query.payload is not None else b""
+        payload = self._payload(query)
         services: dict[str, Callable[[bytes], bytes]] = {
-            keys.STEP: self._on_step, keys.EXECUTE: self._on_execute, keys.GRASP: self._on_grasp,
-            keys.COLLISION_CHECK: self._on_collision, keys.SAY: self._on_say, keys.SCENE: self._on_scene,
-            keys.ROBOT_DESCRIPTION: self._on_description, keys.TF_STATIC: self._on_tf_static}
+            keys.GRASP: self._on_grasp, keys.COLLISION_CHECK: self._on_collision, keys.SAY: self._on_say,
+            keys.SCENE: self._on_scene, keys.ROBOT_DESCRIPTION: self._on_description,
+            keys.TF_STATIC: self._on_tf_static}
         try:
             reply = services[key](payload)
-        except (MalformedMessage, ValueError, KeyError, DriverError, TwinError) as error:
+        except (MalformedMessage, ValueError, KeyError, TypeError, AttributeError, DriverError, TwinError) as error:
             self._count("malformed" if isinstance(error, MalformedMessage) else "refused", f"{key}: {error}")
-            query.reply_err(str(error).encode())
+            self._reply_error(query, str(error))
         else:
-            query.reply(key, reply, attachment=self._stamp())
-        finally:
-            query.drop()
+            self._reply(query, key, reply)
 
     def _count(self, what: str, detail: str) -> None:
         self.stats[what] += 1
         LOG.warning("%s message #%d: %s", what, self.stats[what], detail)
-
-    def _clock_reply(self) -> bytes:
-        return encode(message_class(m.STEP_REPLY)(clock=convert.ros_time(self.driver.time_s())), m.STEP_REPLY)
-
-    def _on_step(self, payload: bytes) -> bytes:
-        duration = float(decode(payload, m.STEP_REQUEST).duration_s)
-        if not np.isfinite(duration) or duration < 0:
-            raise ValueError(f"step duration_s={duration!r}: expected a finite number >= 0")
-        if self.config.clock == "lockstep" and duration > 0:
-            self.driver.advance(duration)
-        self._publish_all()
-        return self._clock_reply()
-
-    def _on_execute(self, payload: bytes) -> bytes:
-        if self.config.clock != "lockstep":
-            raise ValueError("execute: only a lockstep server executes on request (realtime: publish and wait)")
-        request = decode(payload, m.EXECUTE_REQUEST)
-        names = tuple(request.joint_names)
-        result = self._run(convert.seconds(request.stamp), names, np.array(request.goal_tolerance, dtype=float),
-                           float(request.goal_time_tolerance_s), tuple(request.allowed_contacts),
-                           tuple(float(t) for t in request.time_from_start_s))
-        reply = message_class(m.EXECUTE_REPLY)(
-            status=result.status, message=result.message, final_error=np.asarray(result.final_error, dtype=float),
-            duration_s=result.duration_s, clock=convert.ros_time(self.driver.time_s()))
-        return encode(reply, m.EXECUTE_REPLY)
 
     def _on_grasp(self, payload: bytes) -> bytes:
         request = decode(payload, m.GRASP_REQUEST)
