@@ -35,6 +35,16 @@ def test_a_served_run_gives_the_in_process_trials(tmp_path: Path) -> None:
     assert topics["/joint_states"].count > 100 and topics["/executed_policy"].count > 0
 
 
+def test_a_served_realtime_run_completes(tmp_path: Path) -> None:
+    """Against a body on its own clock (no sim/step): the run's moves go through the actions and end."""
+    out = tmp_path / "run"
+    with serving(tmp_path / "serve.log", "--clock", "realtime") as served:
+        assert main(["run", "--condition", "baseline", "--seed", "0", "--trials", "1", "--max-iterations", "6",
+                     "--no-progress", "--out", str(out), "--robot", f"zenoh:{served.endpoint}"]) == 0
+    rows = (out / "iterations.csv").read_text().splitlines()
+    assert len(rows) == 6 + 1  # header and the six iterations the cap allows, every one run to its end
+
+
 def test_a_killed_server_stops_the_run_and_resume_continues(tmp_path: Path) -> None:
     port = free_port()
     server = start_server(tmp_path / "serve1.log", port)
