@@ -52,6 +52,7 @@ from skills.kinematics import SIDES, Side
 from skills.operator import DriverUnderTest, FruitRequest
 from skills.wire import convert, keys
 from skills.wire import messages as m
+from skills.wire.actions import ZERO_UUID, get_result_request
 from skills.wire.goal_client import GoalSet
 from skills.wire.messages import MalformedMessage, decode, encode, message_class
 from skills.wire.session import DEFAULT_ENDPOINT, Credentials, endpoint_host, zenoh_config
@@ -179,9 +180,9 @@ class ZenohDriver(DriverContextMixin):
                 message_class(m.ALLOWED_CONTACTS)(names=[]), m.ALLOWED_CONTACTS), deadline)
             if not self._wait(lambda: keys.JOINT_STATES in self._latest, deadline - time.monotonic()):
                 raise DriverTimeout(f"the robot at {self.endpoint} sent no joint_states within {timeout_s:g} s")
-            urdf = self._query(keys.ROBOT_DESCRIPTION, b"", m.STRING, max(0.1, deadline - time.monotonic()))
-            if urdf is None:
+            if not self._wait(lambda: keys.ROBOT_DESCRIPTION in self._latest, deadline - time.monotonic()):
                 raise DriverTimeout(f"the robot at {self.endpoint} sent no robot_description within {timeout_s:g} s")
+            urdf = self._latest[keys.ROBOT_DESCRIPTION]
             received = tuple(self._latest[keys.JOINT_STATES].names)
             self._names = tuple(j for c in MOTION_CONTROLLERS for j in keys.CONTROLLERS[c] if j in received)
             self._limits = urdf_joint_limits(urdf.data, self._names, self.config.acceleration)
@@ -216,6 +217,12 @@ class ZenohDriver(DriverContextMixin):
                                   keys.SCALE: m.SCALE_READING, keys.BUTTON_LIGHT: m.BOOL}
         for key, type_name in topics.items():
             self._handles.append(session.declare_subscriber(key, self._subscriber(key, type_name)))
+        import zenoh.ext
+
+        # A transient-local topic: the bridge's publication cache answers a subscriber that asks for history.
+        self._handles.append(zenoh.ext.declare_advanced_subscriber(
+            session, keys.ROBOT_DESCRIPTION, self._subscriber(keys.ROBOT_DESCRIPTION, m.STRING),
+            history=zenoh.ext.HistoryConfig(detect_late_publishers=True, max_samples=1)))
         for controller in keys.CONTROLLERS:
             self._publishers[controller] = session.declare_publisher(
                 keys.trajectory_key(controller), congestion_control=zenoh.CongestionControl.BLOCK,
@@ -395,14 +402,16 @@ class ZenohDriver(DriverContextMixin):
         return -1.0 if state is None else float(state.stamp_s)
 
     def ping(self) -> float:
-        """Wall seconds of one minimal query round trip (``tf_static``, answered by robot and server alike).
+        """Wall seconds of one minimal query round trip (the torso action's ``get_result`` of an unknown goal,
+        answered at once by robot and server alike).
 
         Raises:
             DriverDisconnected: no reply.
         """
         start = time.perf_counter()
-        if self._query(keys.TF_STATIC, b"", m.TF_MESSAGE) is None:
-            raise DriverDisconnected(self._lost("no reply to a ping (tf_static)"))
+        if self._query(keys.action_key("torso_controller", "get_result"), get_result_request(ZERO_UUID),
+                       m.GET_RESULT_RESPONSE) is None:
+            raise DriverDisconnected(self._lost("no reply to a ping (get_result)"))
         return time.perf_counter() - start
 
     # ------------------------------------------------------------------ joints and time

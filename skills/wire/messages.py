@@ -99,8 +99,8 @@ def wire_typestore() -> Typestore:
     for stem, name in CUSTOM_MESSAGES:
         if name not in store.fielddefs:
             # rosbags files ``pkg/srv/Name`` under ``pkg/srv/msg/Name``: keep the ROS name (CDR has no type names)
-            types = get_types_from_msg(msg_text(stem), name)
-            store.register({name: definition for definition in types.values()})
+            [definition] = get_types_from_msg(msg_text(stem), name).values()
+            store.register({name: definition})
     return store
 
 

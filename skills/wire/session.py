@@ -106,7 +106,8 @@ def require_auth_off_loopback(endpoint: str, credentials: Credentials) -> None:
 
 
 def zenoh_config(mode: Mode, listen: tuple[str, ...] = (), connect: tuple[str, ...] = (),
-                 credentials: Credentials | None = None, connect_timeout_s: float | None = None) -> zenoh.Config:
+                 credentials: Credentials | None = None, connect_timeout_s: float | None = None,
+                 timestamping: bool = False) -> zenoh.Config:
     """A Zenoh config: ``mode``, the given endpoints only, multicast and gossip scouting off, optional auth.
 
     Args:
@@ -115,6 +116,7 @@ def zenoh_config(mode: Mode, listen: tuple[str, ...] = (), connect: tuple[str, .
         connect: endpoints to connect to.
         credentials: user/password authentication (None: none).
         connect_timeout_s: how long opening the session tries the ``connect`` endpoints (None: Zenoh's default).
+        timestamping: stamp every sample (what a publication cache, i.e. a transient-local topic, needs).
     """
     import zenoh
 
@@ -128,6 +130,8 @@ def zenoh_config(mode: Mode, listen: tuple[str, ...] = (), connect: tuple[str, .
         "scouting/multicast/enabled": False,
         "scouting/gossip/enabled": False,
     }
+    if timestamping:
+        settings["timestamping/enabled"] = True
     if connect_timeout_s is not None:
         settings["connect/timeout_ms"] = max(1, round(connect_timeout_s * 1000))
         settings["connect/exit_on_failure"] = True

@@ -31,13 +31,13 @@ import queue
 import threading
 import time
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Final, Literal
 
 import numpy as np
 
-from skills.driver import BASE_FRAME, JointState
+from skills.driver import JointState
 from skills.errors import DriverError, SkillsConfigError, TrajectoryError
 from skills.kinematics import SIDES
 from skills.trajectory import interpolate
@@ -45,11 +45,13 @@ from skills.wire import actions as a
 from skills.wire import convert, keys
 from skills.wire import messages as m
 from skills.wire.actions import ControllerGoal, GoalRejected
+from skills.wire.liveliness import Kind, qos_chunk, token_key
 from skills.wire.messages import MalformedMessage, decode, encode, message_class
 from skills.wire.session import DEFAULT_ENDPOINT, Credentials, require_auth_off_loopback, zenoh_config
 from twin.errors import ConfigError, TwinError
 from twin.sim.embodied import EmbodiedWorld
-from twin.sim.scene import capture_frame
+from twin.sim.scene import robot_description
+from twin.sim.tftree import TfTree, Transform
 from twin.wire.goals import PREEMPTED, Goal, GoalBook, Running, judge, merged_trajectory, path_violation
 from twin.wire.scene_service import SceneService
 
@@ -134,6 +136,8 @@ class RobotServer:
         self._next_feedback_s = 0.0
         self._wall_origin: tuple[float, float] | None = None
         self._revision = 0  # counts the full state publications; replies carry the revision they follow
+        self._urdf = robot_description(world.twin_config.cache_dir)
+        self._tree = TfTree.from_urdf(self._urdf)
 
     @property
     def lockstep(self) -> bool:
@@ -151,7 +155,7 @@ class RobotServer:
 
         try:
             self._session = zenoh.open(zenoh_config("peer", listen=(self.config.listen,),
-                                                    credentials=self.config.credentials))
+                                                    credentials=self.config.credentials, timestamping=True))
         except zenoh.ZError as error:
             raise ConfigError(f"cannot listen on {self.config.listen}: {error}") from error
         session = self._session
@@ -173,8 +177,10 @@ class RobotServer:
             self._handles.append(session.declare_queryable(keys.SIM_STEP, self._queue_handler("step", None)))
         self._handles.append(session.declare_queryable(keys.SIM_ALLOWED_CONTACTS,
                                                        self._queue_handler("allowed", None)))
-        for key in (keys.GRASP, keys.COLLISION_CHECK, keys.SAY, keys.SCENE, keys.ROBOT_DESCRIPTION, keys.TF_STATIC):
+        for key in (keys.GRASP, keys.COLLISION_CHECK, keys.SAY, keys.SCENE):
             self._handles.append(session.declare_queryable(key, self._queue_handler("query", key)))
+        self._publish_latched()
+        self._declare_liveliness()
         self._publish_all()
         LOG.info("serving the twin on %s (%s clock)", self.config.listen, self.config.clock)
 
@@ -192,6 +198,8 @@ class RobotServer:
                     self.driver.advance(period)
                     self._pace()
                     self._publish_state()
+                    if self.driver.time_s() + 1e-9 >= self._next_perception_s:
+                        self._publish_perception()
                 continue
             self._guarded(work)
             if not self.lockstep and any(g.status == a.STATUS_ACCEPTED for g in self.book.active()):
@@ -527,6 +535,39 @@ class RobotServer:
         self._reply(query, keys.SIM_ALLOWED_CONTACTS, encode(message_class(m.STRING)(data=""), m.STRING))
 
     # ------------------------------------------------------------------ publishing
+    def _publish_latched(self) -> None:
+        """``robot_description`` and ``tf_static``: transient-local topics, served as the bridge serves them.
+
+        The bridge routes a transient-local ROS topic through a Zenoh publication cache (an advanced publisher
+        with publisher detection), which a subscriber reaches with history (``detect_late_publishers``); a plain
+        ``get`` on the key gets no reply there, nor here.
+        """
+        import zenoh.ext
+
+        for key, payload in ((keys.ROBOT_DESCRIPTION, encode(message_class(m.STRING)(data=self._urdf), m.STRING)),
+                             (keys.TF_STATIC, encode(tf_message(self._tree.static_transforms(), 0.0),
+                                                     m.TF_MESSAGE))):
+            publisher = zenoh.ext.declare_advanced_publisher(
+                self._session, key, cache=zenoh.ext.CacheConfig(max_samples=1), publisher_detection=True)
+            publisher.put(payload)
+            self._handles.append(publisher)
+
+    def _declare_liveliness(self) -> None:
+        """One liveliness token per interface, keyed as the bridge keys them (``skills.wire.liveliness``)."""
+        zid = str(self._session.info.zid())
+        tokens: list[tuple[Kind, str, str, str]] = [
+            ("MP", keys.JOINT_STATES, m.JOINT_STATE, qos_chunk()), ("MP", keys.CLOCK, m.CLOCK, qos_chunk()),
+            ("MP", keys.TF, m.TF_MESSAGE, qos_chunk()), ("MP", keys.DETECTIONS, m.DETECTIONS, qos_chunk()),
+            ("MP", keys.SCALE, m.SCALE_READING, qos_chunk()), ("MP", keys.BUTTON_LIGHT, m.BOOL, qos_chunk()),
+            ("MP", keys.ROBOT_DESCRIPTION, m.STRING, qos_chunk(transient_local=True, depth=1)),
+            ("MP", keys.TF_STATIC, m.TF_MESSAGE, qos_chunk(transient_local=True, depth=1))]
+        for controller in keys.CONTROLLERS:
+            tokens += [("MS", keys.trajectory_key(controller), m.JOINT_TRAJECTORY, qos_chunk()),
+                       ("MP", keys.controller_state_key(controller), m.CONTROLLER_STATE, qos_chunk()),
+                       ("AS", f"{controller}/{keys.FOLLOW_JOINT_TRAJECTORY}", m.FJT, "")]
+        for kind, key, ros_type, qos in tokens:
+            self._handles.append(self._session.liveliness().declare_token(token_key(zid, kind, key, ros_type, qos)))
+
     def _put(self, key: str, message: object, type_name: str) -> None:
         self._publishers[key].put(encode(message, type_name), attachment=self._stamp())
 
@@ -563,9 +604,9 @@ class RobotServer:
                                                             mass_kg=reading.mass_kg, active=reading.active),
                   m.SCALE_READING)
         self._put(keys.BUTTON_LIGHT, message_class(m.BOOL)(data=self.driver.button_light()), m.BOOL)
-        frame = capture_frame(self.world.scene, now)
-        links = [n.replace("_joint", "_link") for n in frame.joint_names]
-        self._put(keys.TF, tf_message({link: frame.poses[link] for link in links}, now), m.TF_MESSAGE)
+        state = self.driver.joint_state()
+        moving = self._tree.moving_transforms(dict(zip(state.names, (float(q) for q in state.positions), strict=True)))
+        self._put(keys.TF, tf_message(moving, now), m.TF_MESSAGE)
         self._next_perception_s = now + 1.0 / self.config.perception_rate_hz
 
     def _publish_all(self) -> None:
@@ -578,8 +619,7 @@ class RobotServer:
         payload = self._payload(query)
         services: dict[str, Callable[[bytes], bytes]] = {
             keys.GRASP: self._on_grasp, keys.COLLISION_CHECK: self._on_collision, keys.SAY: self._on_say,
-            keys.SCENE: self._on_scene, keys.ROBOT_DESCRIPTION: self._on_description,
-            keys.TF_STATIC: self._on_tf_static}
+            keys.SCENE: self._on_scene}
         try:
             reply = services[key](payload)
         except (MalformedMessage, ValueError, KeyError, TypeError, AttributeError, DriverError, TwinError) as error:
@@ -622,15 +662,6 @@ class RobotServer:
         self.driver.say(decode(payload, m.STRING).data)
         return encode(message_class(m.STRING)(data=""), m.STRING)
 
-    def _on_description(self, payload: bytes) -> bytes:
-        from twin.sim.scene import robot_description
-
-        return encode(message_class(m.STRING)(data=robot_description(self.world.twin_config.cache_dir)), m.STRING)
-
-    def _on_tf_static(self, payload: bytes) -> bytes:
-        identity = (np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]))
-        return encode(tf_message({BASE_FRAME: identity}, 0.0, parent="world"), m.TF_MESSAGE)
-
     def _on_scene(self, payload: bytes) -> bytes:
         request = decode(payload, m.SCENE_REQUEST)
         text = self.scene_service.handle(str(request.op), json.loads(request.text) if request.text else {})
@@ -638,16 +669,17 @@ class RobotServer:
         return encode(message_class(m.SCENE_REPLY)(ok=True, message="", text=text), m.SCENE_REPLY)
 
 
-def tf_message(poses: dict[str, tuple[Any, Any]], time_s: float, parent: str = BASE_FRAME) -> Any:
-    """A ``tf2_msgs/TFMessage`` of ``child -> (position, quaternion xyzw)`` in ``parent``."""
+def tf_message(transforms: Sequence[Transform], time_s: float) -> Any:
+    """A ``tf2_msgs/TFMessage`` of parent -> child transforms (as ``robot_state_publisher`` publishes them)."""
     classes = message_class
-    transforms = []
-    for child, (position, orientation) in poses.items():
+    out = []
+    for item in transforms:
+        position, orientation = item.translation, item.rotation_xyzw
         transform = classes("geometry_msgs/msg/Transform")(
             translation=classes("geometry_msgs/msg/Vector3")(x=float(position[0]), y=float(position[1]),
                                                              z=float(position[2])),
             rotation=classes("geometry_msgs/msg/Quaternion")(x=float(orientation[0]), y=float(orientation[1]),
                                                              z=float(orientation[2]), w=float(orientation[3])))
-        transforms.append(classes("geometry_msgs/msg/TransformStamped")(
-            header=convert.header(time_s, parent), child_frame_id=child, transform=transform))
-    return classes(m.TF_MESSAGE)(transforms=transforms)
+        out.append(classes("geometry_msgs/msg/TransformStamped")(
+            header=convert.header(time_s, item.parent), child_frame_id=item.child, transform=transform))
+    return classes(m.TF_MESSAGE)(transforms=out)

@@ -234,3 +234,36 @@ def test_garbage_on_every_action_key_gets_an_error_and_the_server_lives(client: 
         assert replies and replies[0].err is not None
     assert served.process.poll() is None
     assert "malformed message" in served.log.read_text()
+
+
+def test_latched_topics_tf_tree_and_liveliness_as_the_bridge_offers_them(client: Client) -> None:
+    import zenoh.ext
+
+    session = client.session
+    assert not [r for r in session.get("robot_description", timeout=1.0) if r.ok is not None]  # no plain get
+    got: dict[str, Any] = {}
+    history = zenoh.ext.HistoryConfig(detect_late_publishers=True, max_samples=1)
+    subscribers = [zenoh.ext.declare_advanced_subscriber(
+        session, key, lambda sample, key=key, kind=kind: got.setdefault(
+            key, STORE.deserialize_cdr(sample.payload.to_bytes(), kind)), history=history)
+        for key, kind in (("robot_description", "std_msgs/msg/String"), ("tf_static", "tf2_msgs/msg/TFMessage"))]
+    tf: list[Any] = []
+    subscribers.append(session.declare_subscriber("tf", lambda sample: tf.append(
+        STORE.deserialize_cdr(sample.payload.to_bytes(), "tf2_msgs/msg/TFMessage"))))
+    try:
+        deadline = time.monotonic() + 5.0
+        while (len(got) < 2 or not tf) and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert "<robot" in got["robot_description"].data
+        assert got["tf_static"].transforms  # the fixed joints of the URDF
+        edges = {(t.header.frame_id, t.child_frame_id) for t in tf[-1].transforms}
+        assert ("torso_fixed_link", "torso_lift_link") in edges  # parent -> child, not all in base_footprint
+        assert sum(parent == "base_footprint" for parent, _ in edges) < len(edges) / 2
+        tokens = [str(r.ok.key_expr) for r in session.liveliness().get("@/*/@ros2_lv/**", timeout=2.0)
+                  if r.ok is not None]
+        assert any("/AS/torso_controller§follow_joint_trajectory/control_msgs§action§FollowJointTrajectory" in t
+                   for t in tokens), tokens[:5]
+        assert any("/MP/joint_states/sensor_msgs§msg§JointState/" in t for t in tokens)
+    finally:
+        for subscriber in subscribers:
+            subscriber.undeclare()
