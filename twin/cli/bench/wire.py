@@ -1,12 +1,11 @@
 """``emdb bench --wire``: the Zenoh link's costs against the in-process twin, with ``emdb serve`` in another process.
 
-Measures (loopback, lockstep): the round trip of a minimal query (``ZenohDriver.ping``: an unknown goal's ``get_result``) and of a
-state refresh (``advance(0)``: the server publishes every state topic), the wall time of one short trajectory
-served and in process (the per-command overhead), the real-time factor of a long trajectory both ways, and the
-wall and CPU time per iteration of a short baseline run both ways (the per-iteration overhead). On a shared machine
-wall times mostly measure the load (two processes get more of the CPU than one); CPU seconds (client plus server)
-measure the cost.
-"""
+Measures (loopback, lockstep): the round trip of a minimal query (``ZenohDriver.ping``: an unknown goal's
+``get_result``) and of a state refresh (``advance(0)``: the server publishes every state topic), the wall time of
+one short trajectory served and in process (the per-command overhead), the real-time factor of a long trajectory
+both ways, and the wall and CPU time per iteration of a short baseline run both ways (the per-iteration overhead).
+On a shared machine wall times mostly measure the load (two processes get more of the CPU than one); CPU seconds
+(client plus server) measure the cost. """
 
 from __future__ import annotations
 
