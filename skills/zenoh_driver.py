@@ -55,7 +55,7 @@ from skills.wire import messages as m
 from skills.wire.actions import ZERO_UUID, get_result_request
 from skills.wire.goal_client import GoalSet
 from skills.wire.messages import MalformedMessage, decode, encode, message_class
-from skills.wire.session import DEFAULT_ENDPOINT, Credentials, endpoint_host, zenoh_config
+from skills.wire.session import DEFAULT_ENDPOINT, Credentials, TlsFiles, endpoint_host, zenoh_config
 from skills.wire.urdf_limits import urdf_joint_limits
 
 LOG = logging.getLogger("emdb.wire")
@@ -78,6 +78,7 @@ class ZenohDriverConfig:
     Attributes:
         endpoint: the robot's Zenoh endpoint (``tcp/127.0.0.1:7447`` by default).
         credentials: user/password to present (empty: none).
+        tls: the certificate authority to trust on a ``tls/`` endpoint (``TlsFiles.root_ca``).
         clock: ``auto`` (lockstep when the server offers it), ``lockstep`` or ``realtime``.
         reply_timeout_s: longest wait for any service reply (a lockstep step waits this plus its duration).
         link_timeout_s: realtime: longest silence of ``joint_states`` before the link counts as lost.
@@ -88,6 +89,7 @@ class ZenohDriverConfig:
 
     endpoint: str = DEFAULT_ENDPOINT
     credentials: Credentials = field(default_factory=Credentials)
+    tls: TlsFiles = field(default_factory=TlsFiles)
     clock: ClockChoice = "auto"
     reply_timeout_s: float = 2.0
     link_timeout_s: float = 2.0
@@ -166,7 +168,7 @@ class ZenohDriver(DriverContextMixin):
         deadline = time.monotonic() + timeout_s
         try:
             session = zenoh.open(zenoh_config("client", connect=(self.endpoint,), credentials=self.config.credentials,
-                                              connect_timeout_s=timeout_s))
+                                              connect_timeout_s=timeout_s, tls=self.config.tls))
         except zenoh.ZError as error:
             raise DriverTimeout(f"no robot answered at {self.endpoint} within {timeout_s:g} s") from error
         self._session = session

@@ -93,6 +93,34 @@ class Credentials:
         return Credentials(user, password)
 
 
+@dataclass(frozen=True)
+class TlsFiles:
+    """TLS files of a ``tls/`` endpoint (PEM).
+
+    Attributes:
+        certificate: the listening side's certificate ("" none).
+        private_key: its private key ("" none; goes with ``certificate``).
+        root_ca: the certificate authority the connecting side trusts ("" none).
+    """
+
+    certificate: str = ""
+    private_key: str = ""
+    root_ca: str = ""
+
+    def __post_init__(self) -> None:
+        if bool(self.certificate) != bool(self.private_key):
+            raise SkillsConfigError("tls: certificate and private key go together (got only one of them)")
+        for name in ("certificate", "private_key", "root_ca"):
+            path = getattr(self, name)
+            if path and not Path(path).is_file():
+                raise SkillsConfigError(f"tls.{name}={path!r}: no such file")
+
+    @property
+    def any(self) -> bool:
+        """True when some TLS file is given."""
+        return bool(self.certificate or self.root_ca)
+
+
 def require_auth_off_loopback(endpoint: str, credentials: Credentials) -> None:
     """The listening rule: a non-loopback endpoint only with a user/password dictionary (or a TLS endpoint).
 
@@ -107,7 +135,7 @@ def require_auth_off_loopback(endpoint: str, credentials: Credentials) -> None:
 
 def zenoh_config(mode: Mode, listen: tuple[str, ...] = (), connect: tuple[str, ...] = (),
                  credentials: Credentials | None = None, connect_timeout_s: float | None = None,
-                 timestamping: bool = False) -> zenoh.Config:
+                 timestamping: bool = False, tls: TlsFiles | None = None) -> zenoh.Config:
     """A Zenoh config: ``mode``, the given endpoints only, multicast and gossip scouting off, optional auth.
 
     Args:
@@ -117,6 +145,7 @@ def zenoh_config(mode: Mode, listen: tuple[str, ...] = (), connect: tuple[str, .
         credentials: user/password authentication (None: none).
         connect_timeout_s: how long opening the session tries the ``connect`` endpoints (None: Zenoh's default).
         timestamping: stamp every sample (what a publication cache, i.e. a transient-local topic, needs).
+        tls: certificate and key of a listening ``tls/`` endpoint, the CA a connecting side trusts.
     """
     import zenoh
 
@@ -132,6 +161,12 @@ def zenoh_config(mode: Mode, listen: tuple[str, ...] = (), connect: tuple[str, .
     }
     if timestamping:
         settings["timestamping/enabled"] = True
+    if tls is not None:
+        if tls.certificate:
+            settings["transport/link/tls/listen_certificate"] = tls.certificate
+            settings["transport/link/tls/listen_private_key"] = tls.private_key
+        if tls.root_ca:
+            settings["transport/link/tls/root_ca_certificate"] = tls.root_ca
     if connect_timeout_s is not None:
         settings["connect/timeout_ms"] = max(1, round(connect_timeout_s * 1000))
         settings["connect/exit_on_failure"] = True

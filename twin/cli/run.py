@@ -13,6 +13,7 @@ from architecture.events import RunObserver
 from architecture.run import RunResult
 from twin.cli.progress import Progress
 from twin.env.factory import WORLD_NAMES
+from twin.errors import ConfigError
 from twin.experiment.run_folder import read_trials
 from twin.experiment.runs import RunSpec, execute_run
 from twin.world.base import World
@@ -36,6 +37,9 @@ class RunCommandConfig:
         camera_rate_hz: head-camera images per simulated second in a twin bag (0 = no camera).
         robot: ``zenoh:ENDPOINT`` runs the mind and skills here against the twin (or robot) served there
             (``emdb serve``; world ``twin``); "" = the world in this process.
+        robot_credentials: a file whose first line is ``user:password``, presented to the robot's Zenoh
+            endpoint (``emdb serve --auth-dictionary``, or the bridge's); "" = none.
+        robot_tls_ca: the certificate authority to trust on a ``tls/`` robot endpoint; "" = none.
     """
 
     condition: str = "full"
@@ -56,6 +60,8 @@ class RunCommandConfig:
     bag_version: int = 8
     camera_rate_hz: float = 0.1
     robot: str = ""
+    robot_credentials: str = ""
+    robot_tls_ca: str = ""
 
     @property
     def spec(self) -> RunSpec:
@@ -70,6 +76,8 @@ class RunCommandConfig:
             from twin.wire.robot import parse_robot
 
             parse_robot(self.robot, self.world)
+        if (self.robot_credentials or self.robot_tls_ca) and not self.robot:
+            raise ConfigError("--robot-credentials and --robot-tls-ca need --robot zenoh:ENDPOINT")
 
 
 def _observers_for(config: RunCommandConfig) -> Any:
@@ -96,7 +104,8 @@ def run_command(config: RunCommandConfig) -> RunResult:
     if config.robot:
         from twin.wire.robot import robot_world_maker
 
-        maker = robot_world_maker(config.robot)
+        maker = robot_world_maker(config.robot, credentials_file=config.robot_credentials,
+                                  tls_ca=config.robot_tls_ca)
         with Progress(label, enabled=config.progress) as progress:
             return execute_run(spec, _observers_for(config), progress.update, maker)
     with Progress(label, enabled=config.progress) as progress:
@@ -113,7 +122,8 @@ def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
                             layout=args.layout or "", restart_curriculum=args.restart_curriculum,
                             progress=args.progress, bag=args.bag or "", bag_storage=args.bag_storage,
                             bag_segment_trials=args.bag_segment_trials, bag_version=args.bag_version,
-                            camera_rate_hz=args.camera_rate, robot=args.robot or "")
+                            camera_rate_hz=args.camera_rate, robot=args.robot or "",
+                            robot_credentials=args.robot_credentials or "", robot_tls_ca=args.robot_tls_ca or "")
 
 
 def _main(args: argparse.Namespace) -> int:
@@ -180,4 +190,9 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--robot", default="", metavar="zenoh:ENDPOINT",
                         help="run the mind and skills here against the body served at ENDPOINT by `emdb serve` "
                              "(or a TIAGo++ behind zenoh-bridge-ros2dds); world twin")
+    parser.add_argument("--robot-credentials", default="", metavar="FILE",
+                        help="file whose first line is user:password, for a robot endpoint that authenticates "
+                             "(emdb serve --auth-dictionary)")
+    parser.add_argument("--robot-tls-ca", default="", metavar="PEM",
+                        help="certificate authority to trust on a tls/ robot endpoint")
     parser.set_defaults(func=_main)

@@ -7,7 +7,7 @@ import signal
 import threading
 from typing import Any
 
-from skills.wire.session import DEFAULT_ENDPOINT, Credentials
+from skills.wire.session import DEFAULT_ENDPOINT, Credentials, TlsFiles
 
 
 def _main(args: argparse.Namespace) -> int:
@@ -17,7 +17,8 @@ def _main(args: argparse.Namespace) -> int:
     from twin.world.config import WorldConfig
 
     config = ServeConfig(listen=args.listen, clock=args.clock,
-                         credentials=Credentials(dictionary_file=args.auth_dictionary or ""))
+                         credentials=Credentials(dictionary_file=args.auth_dictionary or ""),
+                         tls=TlsFiles(certificate=args.tls_certificate or "", private_key=args.tls_key or ""))
     world = EmbodiedWorld(WorldConfig(), twin_config=TwinConfig(gui=args.world == "twin-gui"))
     server = RobotServer(world, config)
     stop = threading.Event()
@@ -51,4 +52,7 @@ def register(subparsers: Any) -> None:
                              "clock pace (default: %(default)s)")
     parser.add_argument("--auth-dictionary", default="", metavar="FILE",
                         help="Zenoh user/password dictionary (user:password lines) peers must match")
+    parser.add_argument("--tls-certificate", default="", metavar="PEM",
+                        help="certificate of a tls/ listen endpoint (with --tls-key)")
+    parser.add_argument("--tls-key", default="", metavar="PEM", help="private key of --tls-certificate")
     parser.set_defaults(func=_main)

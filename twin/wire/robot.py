@@ -13,8 +13,8 @@ from typing import Any, Final
 
 import numpy as np
 
-from skills.errors import DriverDisconnected, DriverTimeout
-from skills.wire.session import endpoint_host
+from skills.errors import DriverDisconnected, DriverTimeout, SkillsConfigError
+from skills.wire.session import Credentials, TlsFiles, endpoint_host
 from skills.zenoh_driver import ZenohDriverConfig
 from twin.errors import ConfigError
 from twin.world.base import World
@@ -41,17 +41,32 @@ def parse_robot(robot: str, world: str = "twin") -> str:
     return endpoint
 
 
-def robot_world_maker(robot: str, connect_timeout_s: float = 10.0) -> Callable[[str, WorldConfig,
-                                                                                 np.random.Generator], World]:
-    """A world maker for :func:`twin.experiment.runs.execute_run` that connects to the served body."""
+def robot_world_maker(robot: str, connect_timeout_s: float = 10.0, credentials_file: str = "",
+                      tls_ca: str = "") -> Callable[[str, WorldConfig, np.random.Generator], World]:
+    """A world maker for :func:`twin.experiment.runs.execute_run` that connects to the served body.
+
+    Args:
+        robot: ``zenoh:ENDPOINT``.
+        connect_timeout_s: how long a connect waits.
+        credentials_file: ``user:password`` file for an endpoint that authenticates ("" none).
+        tls_ca: certificate authority to trust on a ``tls/`` endpoint ("" none).
+
+    Raises:
+        ConfigError: a bad robot, credentials file or CA file (one line naming it).
+    """
     endpoint = parse_robot(robot)
+    try:
+        credentials = Credentials.from_file(credentials_file) if credentials_file else Credentials()
+        tls = TlsFiles(root_ca=tls_ca)
+    except SkillsConfigError as error:
+        raise ConfigError(str(error)) from error
+    driver_config = ZenohDriverConfig(endpoint=endpoint, credentials=credentials, tls=tls)
 
     def make(name: str, config: WorldConfig, rng: np.random.Generator) -> World:
         from twin.wire.remote_world import WireWorld
 
         parse_robot(robot, name)
-        return WireWorld(config, rng, driver_config=ZenohDriverConfig(endpoint=endpoint),
-                         connect_timeout_s=connect_timeout_s)
+        return WireWorld(config, rng, driver_config=driver_config, connect_timeout_s=connect_timeout_s)
 
     return make
 

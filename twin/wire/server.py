@@ -47,7 +47,7 @@ from skills.wire import messages as m
 from skills.wire.actions import ControllerGoal, GoalRejected
 from skills.wire.liveliness import Kind, qos_chunk, token_key
 from skills.wire.messages import MalformedMessage, decode, encode, message_class
-from skills.wire.session import DEFAULT_ENDPOINT, Credentials, require_auth_off_loopback, zenoh_config
+from skills.wire.session import DEFAULT_ENDPOINT, Credentials, TlsFiles, require_auth_off_loopback, zenoh_config
 from twin.errors import ConfigError, TwinError
 from twin.sim.embodied import EmbodiedWorld
 from twin.sim.scene import robot_description
@@ -78,6 +78,7 @@ class ServeConfig:
         action_feedback_rate_hz: rate of each executing goal's action feedback (simulated time).
         default_goal_time_tolerance_s: the goal time tolerance of a goal that gives none (0).
         credentials: authentication of connecting peers.
+        tls: certificate and private key of a ``tls/`` listen endpoint.
     """
 
     listen: str = DEFAULT_ENDPOINT
@@ -86,8 +87,11 @@ class ServeConfig:
     action_feedback_rate_hz: float = 20.0
     default_goal_time_tolerance_s: float = 1.0
     credentials: Credentials = field(default_factory=Credentials)
+    tls: TlsFiles = field(default_factory=TlsFiles)
 
     def __post_init__(self) -> None:
+        if self.listen.startswith("tls/") and not self.tls.certificate:
+            raise ConfigError(f"serve.listen={self.listen!r}: a tls/ endpoint needs --tls-certificate and --tls-key")
         if self.clock not in CLOCK_MODES:
             raise ConfigError(f"serve.clock={self.clock!r}: expected one of {', '.join(CLOCK_MODES)}")
         for name in ("perception_rate_hz", "action_feedback_rate_hz", "default_goal_time_tolerance_s"):
@@ -155,7 +159,8 @@ class RobotServer:
 
         try:
             self._session = zenoh.open(zenoh_config("peer", listen=(self.config.listen,),
-                                                    credentials=self.config.credentials, timestamping=True))
+                                                    credentials=self.config.credentials, timestamping=True,
+                                                    tls=self.config.tls))
         except zenoh.ZError as error:
             raise ConfigError(f"cannot listen on {self.config.listen}: {error}") from error
         session = self._session
@@ -262,6 +267,11 @@ class RobotServer:
                 self._on_allowed(query)
             elif kind == "trajectory":
                 self._accept(None, what, query)
+        except (MalformedMessage, ValueError, KeyError, TypeError, AttributeError, IndexError, DriverError,
+                TwinError) as error:
+            self._count("malformed" if isinstance(error, MalformedMessage) else "refused", f"{kind} {what}: {error}")
+            if kind != "trajectory" and query is not None:
+                self._reply_error(query, str(error))
         except Exception as error:  # noqa: BLE001 - the boundary: no request may stop the server
             self._count("failed", f"{kind} {what}: {type(error).__name__}: {error}")
             LOG.debug("request failed", exc_info=True)
@@ -664,7 +674,10 @@ class RobotServer:
 
     def _on_scene(self, payload: bytes) -> bytes:
         request = decode(payload, m.SCENE_REQUEST)
-        text = self.scene_service.handle(str(request.op), json.loads(request.text) if request.text else {})
+        args = json.loads(request.text) if request.text else {}
+        if not isinstance(args, dict):
+            raise ValueError(f"scene op {request.op!r}: text={request.text!r}: expected a JSON object of arguments")
+        text = self.scene_service.handle(str(request.op), args)
         self._publish_all()
         return encode(message_class(m.SCENE_REPLY)(ok=True, message="", text=text), m.SCENE_REPLY)
 

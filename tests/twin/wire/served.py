@@ -48,9 +48,9 @@ class Served:
         return self.log.read_text()
 
 
-def start_server(log: Path, port: int | None = None, *extra: str) -> Served:
-    """Starts ``emdb serve --listen tcp/127.0.0.1:PORT`` and returns once it listens."""
-    endpoint = f"tcp/127.0.0.1:{port or free_port()}"
+def start_server(log: Path, port: int | None = None, *extra: str, host: str = "tcp/127.0.0.1") -> Served:
+    """Starts ``emdb serve --listen HOST:PORT`` and returns once it listens."""
+    endpoint = f"{host}:{port or free_port()}"
     handle = log.open("w")
     process = subprocess.Popen([sys.executable, "-m", "twin.cli", "serve", "--listen", endpoint, *extra],
                                cwd=str(REPO), stdout=handle,
@@ -68,9 +68,9 @@ def start_server(log: Path, port: int | None = None, *extra: str) -> Served:
 
 
 @contextmanager
-def serving(log: Path, *extra: str) -> Iterator[Served]:
+def serving(log: Path, *extra: str, host: str = "tcp/127.0.0.1") -> Iterator[Served]:
     """A server for the duration of the block."""
-    served = start_server(log, None, *extra)
+    served = start_server(log, None, *extra, host=host)
     try:
         yield served
     finally:

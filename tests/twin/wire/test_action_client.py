@@ -243,10 +243,15 @@ def test_latched_topics_tf_tree_and_liveliness_as_the_bridge_offers_them(client:
     assert not [r for r in session.get("robot_description", timeout=1.0) if r.ok is not None]  # no plain get
     got: dict[str, Any] = {}
     history = zenoh.ext.HistoryConfig(detect_late_publishers=True, max_samples=1)
-    subscribers = [zenoh.ext.declare_advanced_subscriber(
-        session, key, lambda sample, key=key, kind=kind: got.setdefault(
-            key, STORE.deserialize_cdr(sample.payload.to_bytes(), kind)), history=history)
-        for key, kind in (("robot_description", "std_msgs/msg/String"), ("tf_static", "tf2_msgs/msg/TFMessage"))]
+
+    def keep(key: str, kind: str) -> Any:
+        def on_sample(sample: Any) -> None:
+            got.setdefault(key, STORE.deserialize_cdr(sample.payload.to_bytes(), kind))
+        return on_sample
+
+    subscribers = [zenoh.ext.declare_advanced_subscriber(session, key, keep(key, kind), history=history)
+                   for key, kind in (("robot_description", "std_msgs/msg/String"),
+                                     ("tf_static", "tf2_msgs/msg/TFMessage"))]
     tf: list[Any] = []
     subscribers.append(session.declare_subscriber("tf", lambda sample: tf.append(
         STORE.deserialize_cdr(sample.payload.to_bytes(), "tf2_msgs/msg/TFMessage"))))
@@ -266,4 +271,4 @@ def test_latched_topics_tf_tree_and_liveliness_as_the_bridge_offers_them(client:
         assert any("/MP/joint_states/sensor_msgs§msg§JointState/" in t for t in tokens)
     finally:
         for subscriber in subscribers:
-            subscriber.undeclare()
+            subscriber.undeclare()  # type: ignore[no-untyped-call]
