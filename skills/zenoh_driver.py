@@ -653,19 +653,21 @@ class ZenohDriver(DriverContextMixin):
         if self._query(keys.SAY, encode(message_class(m.STRING)(data=text), m.STRING), m.STRING) is None:
             raise DriverDisconnected(self._lost("no reply to say"))
 
-    # ------------------------------------------------------------------ the scene operator's service
+    # ------------------------------------------------------------------ the lab and the simulator's reset
     def scene_request(self, op: str, **args: Any) -> str:
-        """Calls the served twin's ``emdb/scene`` service with ``args`` (JSON) and returns its text.
+        """Asks the lab's experimenter (``lab/experimenter``) or the simulator (``sim/reset``: ``home``,
+        ``set_state``) to do ``op`` with ``args`` (JSON); returns the reply's text.
 
         Raises:
             DriverDisconnected: no reply.
         """
         self._require()
         self._held = None
+        key = keys.SIM_RESET if op in keys.SIM_RESET_OPS else keys.LAB_EXPERIMENTER
         request = message_class(m.SCENE_REQUEST)(op=op, text=json.dumps(args))
-        reply = self._query(keys.SCENE, encode(request, m.SCENE_REQUEST), m.SCENE_REPLY)
+        reply = self._query(key, encode(request, m.SCENE_REQUEST), m.SCENE_REPLY)
         if reply is None:
-            raise DriverDisconnected(self._lost(f"no reply to scene {op}"))
+            raise DriverDisconnected(self._lost(f"no reply to {key} {op}"))
         return str(reply.text)
 
 
@@ -678,7 +680,7 @@ def _revision(attachment: Any) -> int:
 
 
 class WireSceneOperator:
-    """The :class:`skills.operator.SceneOperator` of a served twin, through its ``emdb/scene`` service.
+    """The :class:`skills.operator.SceneOperator` of a served twin, through ``lab/experimenter`` and ``sim/reset``.
 
     Args:
         driver: the connected (or to be connected) driver whose session carries the requests.

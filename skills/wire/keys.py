@@ -4,8 +4,9 @@ A topic ``/joint_states`` is key ``joint_states``; a controller's ``/arm_left_co
 ``arm_left_controller/joint_trajectory``; services become queryables on their names; an action ``/<name>`` becomes
 the queryables ``<name>/_action/send_goal``, ``get_result`` and ``cancel_goal`` and the publications
 ``<name>/_action/feedback`` and ``status`` (the bridge's ``route_action_srv``). The simulator's own controls (its
-lockstep clock and contact monitor, as Gazebo offers its world controls) live under ``sim/``; what a real TIAGo++
-has no interface for and the twin still serves (the hands' attach service, the scene operator) under ``emdb/``.
+lockstep clock, contact monitor and reset, as Gazebo offers its world controls) live under ``sim/``; the lab beside
+the robot (scale, light, the experimenter's hands) under ``lab/``; what a real TIAGo++ has no interface for and the
+twin still serves (speech, the hands' attach service, the collision check) under ``emdb/``.
 """
 
 from __future__ import annotations
@@ -29,14 +30,21 @@ CLOCK: Final[str] = "clock"
 ROBOT_DESCRIPTION: Final[str] = "robot_description"
 #: What a perception node publishes: every object's class, pose and box size.
 DETECTIONS: Final[str] = "perception/detections"
-#: The setup's fake sensors.
-SCALE: Final[str] = "scale/reading"
-BUTTON_LIGHT: Final[str] = "button/light"
-#: Services: speech (``std_msgs/String`` in, ``std_msgs/String`` out) and the rest of what has no real topic.
+#: The lab beside the robot: its scale's reading, its button's light, and the experimenter's hands (a service a
+#: person at a terminal answers on a real setup; each change is logged).
+SCALE: Final[str] = "lab/scale/reading"
+BUTTON_LIGHT: Final[str] = "lab/button/light"
+LAB_EXPERIMENTER: Final[str] = "lab/experimenter"
+LAB_OPS: Final[frozenset[str]] = frozenset(("lay_out", "add", "move_fruit", "place_in_hand", "place_fruit",
+                                            "remove_objects", "set_button_light", "describe"))
+#: The simulator's reset of the world (Gazebo's reset): the robot's home pose by teleport, a checkpoint restored.
+SIM_RESET: Final[str] = "sim/reset"
+SIM_RESET_OPS: Final[frozenset[str]] = frozenset(("home", "set_state"))
+#: What the twin still serves under emdb/: speech (``std_msgs/String``), the hands' attach service (until the
+#: fingers move, issue 28) and the collision check.
 SAY: Final[str] = "emdb/say"
 GRASP: Final[str] = "emdb/grasp"
 COLLISION_CHECK: Final[str] = "emdb/check_collision"
-SCENE: Final[str] = "emdb/scene"
 #: The simulator's controls: let simulated time pass (lockstep), and the objects its contact monitor lets be touched.
 SIM_STEP: Final[str] = "sim/step"
 SIM_ALLOWED_CONTACTS: Final[str] = "sim/allowed_contacts"

@@ -22,9 +22,9 @@ from skills.geometry import closest_fruit, find, other_side, side_of
 from skills.handover import ChangeHands
 from skills.ik import IkSolverName, ik_solver
 from skills.interaction import AskNicely, PressButton
-from skills.kinematics import SIDES, RobotKinematics, Side, chain_joint_names
+from skills.kinematics import SIDES, RobotKinematics, Side
 from skills.manipulation import grasp_path
-from skills.motion import move_chain, park, ready_configuration
+from skills.motion import LIFT_FALLBACKS_M, move_chain, park, ready_configuration, solve
 from skills.pick_place import PickFruit, PlaceFruit, SortFruit, TestFruit
 from twin.sim.camera import CameraImage, HeadCamera, HeadCameraConfig
 from twin.sim.config import TwinConfig
@@ -220,8 +220,49 @@ class EmbodiedWorld(TaskWorld):
 
     # ----------------------------------------------------------------- scene control (the experimenter)
     def arrange(self, arrangement: Arrangement) -> None:
-        """Lays out ``arrangement`` (see :meth:`twin.sim.experimenter.SimExperimenter.arrange`)."""
-        self.experimenter.arrange(arrangement)
+        """Sets up a trial: the robot opens its hands and parks its arms (trajectories within the limits), the
+        experimenter lays out ``arrangement``; when it starts with a fruit in hand, the robot holds its palm out
+        above the closest fruit, the experimenter puts the fruit in and the hand closes. Then everything settles."""
+        for side in SIDES:
+            if self.driver.held_object(side) is not None:
+                self.driver.release(side)
+        for side in SIDES:
+            self._move_arm(side, ready_configuration(self.context, side), "park")
+        self.experimenter.lay_out(arrangement)
+        if arrangement.hold_closest:
+            closest = closest_fruit(self.driver.detect())
+            assert closest is not None
+            self._hold_out(closest.name, side_of(float(closest.position_m[1])))
+        self.driver.advance(SETTLE_S)
+
+    def _everything(self) -> tuple[str, ...]:
+        return (*self.scene.fixtures, *self.scene.fruits)
+
+    def _move_arm(self, side: Side, q: np.ndarray, why: str) -> bool:
+        """A straight joint move of ``side``'s arm that may brush anything; False (logged) when it falls short."""
+        try:
+            move_chain(self.context, side, q, allowed=self._everything(), check=False)
+        except SkillFailure as failure:
+            LOG.warning("the %s arm's %s move fell short (%s); it stays where it stopped", side, why, failure)
+            return False
+        return True
+
+    def _hold_out(self, name: str, side: Side) -> bool:
+        """The robot holds ``side``'s palm at carry height above fruit ``name``; the experimenter puts it in."""
+        fruit = find(self.driver.detect(), name)
+        assert fruit is not None
+        x, y = float(fruit.position_m[0]), float(fruit.position_m[1])
+        for drop in LIFT_FALLBACKS_M:
+            try:
+                q = solve(self.context, side, (x, y, self.context.motion.carry_height_m - drop),
+                          seed=ready_configuration(self.context, side))
+            except SkillFailure:
+                continue
+            if not self._move_arm(side, q, "hold-out"):
+                return False
+            self.experimenter.place_in_hand(name, side)
+            return self.driver.attach(side, name).ok
+        return False
 
     def add_fruit(self, spec: FruitSpec, xy_m: tuple[float, float]) -> str:
         """Creates a fruit resting on the table at ``xy_m``; returns its name."""
@@ -243,9 +284,8 @@ class EmbodiedWorld(TaskWorld):
                 try:  # straight back, allowed to scrape along the fixtures it is stuck on
                     move_chain(self.context, side, ready_configuration(self.context, side),
                                allowed=tuple(self.scene.fixtures), check=False)
-                except SkillFailure as failure:  # stuck: the experimenter puts the arm back by hand
-                    LOG.warning("the %s arm cannot park (%s); the experimenter re-parks it", side, failure)
-                    self.driver.reset_joints(chain_joint_names(side), ready_configuration(self.context, side))
+                except SkillFailure:  # again, allowed to push past the fruit too; else it stays where it is
+                    self._move_arm(side, ready_configuration(self.context, side), "recovery")
         self.context.trajectory_log.clear()
 
     def _holding(self) -> tuple[Side, str] | None:

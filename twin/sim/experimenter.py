@@ -1,21 +1,27 @@
-"""The simulated experimenter: lays out the twin's scene (teleporting objects), as a person does for the robot.
+"""The simulated experimenter: lays out the twin's fruit, scale and light with their hands, as a person does.
 
-Nothing here is a robot skill: a real setup replaces these calls by an operator prompt (``docs/real-robot.md``).
+Nothing here is a robot skill and nothing here moves the robot: the robot parks itself and holds out its hand by
+trajectories (:class:`twin.sim.embodied.EmbodiedWorld`). Every change the experimenter makes is logged on
+``emdb.lab``. A real setup replaces these calls by a person at a terminal (``docs/real-robot.md``); :meth:`home`
+(teleporting the arms) is the simulator's own reset, used when a scene is built and by the conformance harness.
 """
 
 from __future__ import annotations
 
-from skills.base import SkillContext, SkillFailure
-from skills.geometry import closest_fruit, find, side_of
+import logging
+
+from skills.base import SkillContext
+from skills.geometry import find
 from skills.hand import held_centre_m
 from skills.kinematics import SIDES, Side, chain_joint_names
-from skills.motion import LIFT_FALLBACKS_M, ready_configuration, solve
+from skills.motion import chain_q, ready_configuration
 from twin.sim.driver import PyBulletDriver
 from twin.sim.reset import Arrangement, FruitPlacement
 from twin.sim.scene import FruitSpec, Scene, move_scale, place_fruit, remove_fruits, spawn_fruit
 
 #: Settling time after a layout, so fruit rest and the scale reads steadily.
 SETTLE_S = 0.3
+LOG = logging.getLogger("emdb.lab")
 
 
 class SimExperimenter:
@@ -33,24 +39,19 @@ class SimExperimenter:
         self.context = context
 
     def home(self) -> None:
-        """Drops any grasp and teleports both arms to their parking configurations."""
+        """The simulator's reset of the robot: drops any grasp and teleports both arms to their parking poses."""
         self.driver.release_all()
         for side in SIDES:
             self.driver.reset_joints(chain_joint_names(side), ready_configuration(self.context, side))
 
-    def arrange(self, arrangement: Arrangement) -> None:
-        """Rebuilds the scene: robot parked, scale moved, fruit created, optional start grasp, light, settle."""
-        self.home()
+    def lay_out(self, arrangement: Arrangement) -> None:
+        """Clears the table, moves the scale, puts the arrangement's fruit down and sets the light (no settling)."""
         remove_fruits(self.scene)
         move_scale(self.scene, *arrangement.scale_xy_m)
+        LOG.info("experimenter: cleared the table, scale at (%.3f, %.3f)", *arrangement.scale_xy_m)
         for placement in arrangement.fruits:
             self.add(placement)
-        if arrangement.hold_closest:
-            closest = closest_fruit(self.driver.detect())
-            assert closest is not None
-            self.hold(closest.name, side_of(float(closest.position_m[1])))
         self.driver.set_button_light(arrangement.button_light)
-        self.driver.advance(SETTLE_S)
 
     def rest_position(self, placement: FruitPlacement) -> tuple[float, float, float]:
         """Centre of a fruit resting on its spot's surface (table, scale plate or basket floor)."""
@@ -61,7 +62,10 @@ class SimExperimenter:
 
     def add(self, placement: FruitPlacement) -> str:
         """Creates the fruit of ``placement`` resting on its spot; returns its name."""
-        return spawn_fruit(self.scene, placement.spec, self.rest_position(placement))
+        name = spawn_fruit(self.scene, placement.spec, self.rest_position(placement))
+        LOG.info("experimenter: put %s (%s, %.3f m) on %s at (%.3f, %.3f)", name, placement.spec.shape,
+                 placement.spec.size_m, placement.spot, *placement.xy_m)
+        return name
 
     def add_fruit(self, spec: FruitSpec, xy_m: tuple[float, float]) -> str:
         """Creates a fruit resting on the table at ``xy_m``."""
@@ -71,26 +75,14 @@ class SimExperimenter:
         """Picks fruit ``name`` up by hand and sets it down upright on the table at ``xy_m``; lets it settle."""
         spec = self.scene.fruits[name][1]
         place_fruit(self.scene, name, self.rest_position(FruitPlacement(spec, "table", xy_m)))
+        LOG.info("experimenter: moved %s to (%.3f, %.3f) on the table", name, *xy_m)
         self.driver.advance(SETTLE_S)
 
-    def hold(self, name: str, side: Side) -> bool:
-        """Puts fruit ``name`` into ``side``'s palm (power grasp) at carry height above where it lies.
-
-        Returns:
-            False when no carry pose above the fruit is reachable (the fruit then stays where it is).
-        """
+    def place_in_hand(self, name: str, side: Side) -> None:
+        """Puts fruit ``name`` into ``side``'s palm where the robot holds it out (a power grasp's position)."""
         fruit = find(self.driver.detect(), name)
-        assert fruit is not None
-        motion = self.context.motion
-        x, y = float(fruit.position_m[0]), float(fruit.position_m[1])
-        for drop in LIFT_FALLBACKS_M:
-            try:
-                q = solve(self.context, side, (x, y, motion.carry_height_m - drop),
-                          seed=ready_configuration(self.context, side))
-            except SkillFailure:
-                continue
-            self.driver.reset_joints(chain_joint_names(side), q)
-            palm = self.context.kinematics.chains[side].palm_pose(q)
-            place_fruit(self.scene, name, held_centre_m(palm.translation, palm.rotation[:, 0], fruit))
-            return self.driver.attach(side, name).ok
-        return False
+        if fruit is None:
+            raise KeyError(f"no fruit {name!r} to put into the {side} hand")
+        palm = self.context.kinematics.chains[side].palm_pose(chain_q(self.context, side))
+        place_fruit(self.scene, name, held_centre_m(palm.translation, palm.rotation[:, 0], fruit))
+        LOG.info("experimenter: put %s into the %s hand", name, side)

@@ -22,7 +22,7 @@ import numpy.typing as npt
 from skills.base import SkillContext
 from skills.driver import JointState
 from skills.ik import IkSolverName, ik_solver
-from skills.kinematics import SIDES, RobotKinematics
+from skills.kinematics import SIDES, RobotKinematics, Side
 from skills.zenoh_driver import ZenohDriver, ZenohDriverConfig
 from twin.sim.camera import HeadCameraConfig
 from twin.sim.config import TwinConfig
@@ -67,15 +67,11 @@ class SceneMirror:
 
 
 class WireBody(ZenohDriver):
-    """The Zenoh driver plus the served twin's scene controls the embodied world uses (``reset_joints`` ...)."""
+    """The Zenoh driver plus what the embodied world reads of the joints."""
 
     def read_joints(self, names: Sequence[str]) -> Array:
         """Measured positions of ``names``."""
         return self.joint_state(names).positions.copy()
-
-    def reset_joints(self, names: Sequence[str], positions: Array) -> None:
-        """Teleports joints (the experimenter's hand on the robot)."""
-        self.scene_request("reset_joints", names=list(names), positions=[float(v) for v in positions])
 
     def shutdown(self) -> None:
         """Closes the link (the server keeps running)."""
@@ -83,7 +79,7 @@ class WireBody(ZenohDriver):
 
 
 class RemoteExperimenter:
-    """The experimenter of :class:`SimExperimenter`'s interface, acting through the server's scene service.
+    """The experimenter of :class:`SimExperimenter`'s interface, acting through the lab's ``lab/experimenter``.
 
     Args:
         world: the world whose mirror follows every change.
@@ -97,13 +93,9 @@ class RemoteExperimenter:
         self.world.refresh()
         return text
 
-    def home(self) -> None:
-        """Drops any grasp and teleports both arms to their parking configurations."""
-        self._call("home")
-
-    def arrange(self, arrangement: Arrangement) -> None:
-        """Lays out ``arrangement`` on the server."""
-        self._call("arrange", **arrangement_to_json(arrangement))
+    def lay_out(self, arrangement: Arrangement) -> None:
+        """Lays out ``arrangement``'s scale, fruit and light."""
+        self._call("lay_out", **arrangement_to_json(arrangement))
 
     def add(self, placement: FruitPlacement) -> str:
         """Creates the fruit of ``placement``; returns its name."""
@@ -114,8 +106,12 @@ class RemoteExperimenter:
         return self.add(FruitPlacement(spec, "table", xy_m))
 
     def move(self, name: str, xy_m: tuple[float, float]) -> None:
-        """Sets fruit ``name`` down upright on the table at ``xy_m`` on the server; it settles there."""
+        """Sets fruit ``name`` down upright on the table at ``xy_m``; it settles there."""
         self._call("move_fruit", name=name, xy_m=[float(xy_m[0]), float(xy_m[1])])
+
+    def place_in_hand(self, name: str, side: Side) -> None:
+        """Puts fruit ``name`` into ``side``'s palm, held out above it."""
+        self._call("place_in_hand", name=name, side=side)
 
 
 class WireWorld(EmbodiedWorld):

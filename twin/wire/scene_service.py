@@ -1,9 +1,10 @@
-"""The served twin's scene operator: what the experimenter (or a person, on a real setup) does to the scene.
+"""The served twin's lab and simulator resets: what the experimenter (or a person, on a real setup) does to the scene.
 
-Requests arrive on ``emdb/scene`` as an op name and a JSON object; none is a robot skill. The conformance
-suite's :class:`skills.operator.SceneOperator` ops (``home``, ``remove_objects``, ``place_fruit``,
-``set_button_light``) and the run's experimenter ops (``arrange``, ``add``, ``reset_joints``, ``set_state``,
-``describe``) call the same twin functions as the in-process world, in the same order.
+Requests arrive on ``lab/experimenter`` (the experimenter's hands: ``lay_out``, ``add``, ``move_fruit``,
+``place_in_hand``, and the conformance operator's ``place_fruit``, ``remove_objects``, ``set_button_light``; and
+``describe``) or ``sim/reset`` (the simulator's ``home`` and ``set_state``) as an op name and a JSON object; none
+is a robot skill and none moves the robot, except the simulator's resets. They call the same twin functions as
+the in-process world, in the same order.
 """
 
 from __future__ import annotations
@@ -11,9 +12,8 @@ from __future__ import annotations
 import json
 from typing import Any
 
-import numpy as np
-
 from skills.kinematics import SIDES
+from skills.wire.keys import LAB_OPS, SIM_RESET_OPS
 from twin.sim.bullet import pb
 from twin.sim.embodied import EmbodiedWorld
 from twin.sim.reset import Arrangement, FruitPlacement
@@ -64,9 +64,23 @@ class SceneService:
             ValueError: an unknown op or bad arguments.
         """
         world = self.world
+        experimenter = world.experimenter
         try:
             if op == "home":
-                world.experimenter.home()
+                experimenter.home()
+            elif op == "set_state":
+                world.set_state(args)
+            elif op == "lay_out":
+                experimenter.lay_out(arrangement_from_json(args))
+            elif op == "add":
+                return experimenter.add(placement_from_json(args))
+            elif op == "move_fruit":
+                experimenter.move(str(args["name"]), (float(args["xy_m"][0]), float(args["xy_m"][1])))
+            elif op == "place_in_hand":
+                side = str(args["side"])
+                if side not in SIDES:
+                    raise ValueError(f"place_in_hand side={side!r}: expected left or right")
+                experimenter.place_in_hand(str(args["name"]), side)
             elif op == "remove_objects":
                 self._remove(args.get("names"))
             elif op == "place_fruit":
@@ -74,22 +88,11 @@ class SceneService:
                 return spawn_fruit(world.scene, spec, [float(v) for v in args["position_m"]])
             elif op == "set_button_light":
                 world.driver.set_button_light(bool(args["on"]))
-            elif op == "arrange":
-                world.arrange(arrangement_from_json(args))
-            elif op == "add":
-                return world.experimenter.add(placement_from_json(args))
-            elif op == "move_fruit":
-                world.experimenter.move(str(args["name"]), (float(args["xy_m"][0]), float(args["xy_m"][1])))
-            elif op == "reset_joints":
-                world.driver.reset_joints(tuple(args["names"]), np.array(args["positions"], dtype=np.float64))
-            elif op == "set_state":
-                world.set_state(args)
             elif op == "describe":
                 return json.dumps(self.describe())
             else:
-                raise ValueError(f"scene op {op!r}: expected home, remove_objects, place_fruit, set_button_light, "
-                                 "arrange, add, move_fruit, reset_joints, set_state or describe")
-        except (KeyError, TypeError) as error:
+                raise ValueError(f"scene op {op!r}: expected one of {', '.join(sorted(LAB_OPS | SIM_RESET_OPS))}")
+        except (KeyError, TypeError, IndexError) as error:
             raise ValueError(f"scene op {op!r}: bad arguments {args!r}: {error}") from error
         return ""
 
@@ -102,6 +105,8 @@ class SceneService:
                 "table_top_z_m": scene.table_top_z_m}
 
     def _remove(self, names: list[str] | None) -> None:
+        if names is not None and (not isinstance(names, list) or not all(isinstance(n, str) for n in names)):
+            raise ValueError(f"remove_objects names={names!r}: expected a list of fruit names or null")
         world = self.world
         scene = world.scene
         doomed = set(scene.fruits if names is None else names)

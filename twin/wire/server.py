@@ -182,7 +182,7 @@ class RobotServer:
             self._handles.append(session.declare_queryable(keys.SIM_STEP, self._queue_handler("step", None)))
         self._handles.append(session.declare_queryable(keys.SIM_ALLOWED_CONTACTS,
                                                        self._queue_handler("allowed", None)))
-        for key in (keys.GRASP, keys.COLLISION_CHECK, keys.SAY, keys.SCENE):
+        for key in (keys.GRASP, keys.COLLISION_CHECK, keys.SAY, keys.LAB_EXPERIMENTER, keys.SIM_RESET):
             self._handles.append(session.declare_queryable(key, self._queue_handler("query", key)))
         self._publish_latched()
         self._declare_liveliness()
@@ -629,7 +629,7 @@ class RobotServer:
         payload = self._payload(query)
         services: dict[str, Callable[[bytes], bytes]] = {
             keys.GRASP: self._on_grasp, keys.COLLISION_CHECK: self._on_collision, keys.SAY: self._on_say,
-            keys.SCENE: self._on_scene}
+            keys.LAB_EXPERIMENTER: self._on_lab, keys.SIM_RESET: self._on_sim_reset}
         try:
             reply = services[key](payload)
         except (MalformedMessage, ValueError, KeyError, TypeError, AttributeError, DriverError, TwinError) as error:
@@ -672,11 +672,19 @@ class RobotServer:
         self.driver.say(decode(payload, m.STRING).data)
         return encode(message_class(m.STRING)(data=""), m.STRING)
 
-    def _on_scene(self, payload: bytes) -> bytes:
+    def _on_lab(self, payload: bytes) -> bytes:
+        return self._on_scene(payload, keys.LAB_OPS, keys.LAB_EXPERIMENTER)
+
+    def _on_sim_reset(self, payload: bytes) -> bytes:
+        return self._on_scene(payload, keys.SIM_RESET_OPS, keys.SIM_RESET)
+
+    def _on_scene(self, payload: bytes, ops: frozenset[str], key: str) -> bytes:
         request = decode(payload, m.SCENE_REQUEST)
+        if request.op not in ops:
+            raise ValueError(f"{key} op={request.op!r}: expected one of {', '.join(sorted(ops))}")
         args = json.loads(request.text) if request.text else {}
         if not isinstance(args, dict):
-            raise ValueError(f"scene op {request.op!r}: text={request.text!r}: expected a JSON object of arguments")
+            raise ValueError(f"{key} op {request.op!r}: text={request.text!r}: expected a JSON object of arguments")
         text = self.scene_service.handle(str(request.op), args)
         self._publish_all()
         return encode(message_class(m.SCENE_REPLY)(ok=True, message="", text=text), m.SCENE_REPLY)

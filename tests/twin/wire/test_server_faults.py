@@ -41,7 +41,8 @@ def intruder(served: Served) -> Iterator[object]:
 
 
 def queried_keys() -> list[str]:
-    found = [keys.SIM_STEP, keys.SIM_ALLOWED_CONTACTS, keys.GRASP, keys.COLLISION_CHECK, keys.SAY, keys.SCENE]
+    found = [keys.SIM_STEP, keys.SIM_ALLOWED_CONTACTS, keys.SIM_RESET, keys.LAB_EXPERIMENTER, keys.GRASP,
+             keys.COLLISION_CHECK, keys.SAY]
     for controller in keys.CONTROLLERS:
         found += [keys.action_key(controller, part) for part in keys.ACTION_QUERIES]
     return found
@@ -63,7 +64,7 @@ def still_moves(served: Served) -> None:
 def test_the_two_requests_that_killed_the_server_get_error_replies(served: Served, intruder: object) -> None:
     session: Any = intruder
     request = encode(message_class(m.SCENE_REQUEST)(op="remove_objects", text="null"), m.SCENE_REQUEST)
-    replies = list(session.get(keys.SCENE, payload=request, timeout=5.0))
+    replies = list(session.get(keys.LAB_EXPERIMENTER, payload=request, timeout=5.0))
     assert replies and replies[0].err is not None
     assert "expected a JSON object" in replies[0].err.payload.to_bytes().decode()
     # A goal whose point has no positions: the controller rejects it (accepted false), nothing moves.
