@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import logging
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Final
 
@@ -136,6 +136,7 @@ class KinematicDriver(DriverContextMixin):
         table = np.array(rows, dtype=np.float64)
         self._limits = JointLimits(names, table[:, 0], table[:, 1], table[:, 2], table[:, 3], table[:, 4])
         self._q = {n: float(np.clip(0.0, lo, hi)) for n, lo, hi in zip(names, table[:, 0], table[:, 1], strict=True)}
+        self._dq: dict[str, float] = {}  # velocities while a trajectory runs
         self._q[TORSO_JOINT] = float(self._limits.upper[0])
         self._objects: dict[str, FakeObject] = {}
         self._count = 0
@@ -170,11 +171,12 @@ class KinematicDriver(DriverContextMixin):
         return known_joints(self.joint_names if names is None else names, self._q, "the fake")
 
     def joint_state(self, names: Sequence[str] | None = None) -> JointState:
-        """Exact positions; velocities and efforts are zero at rest."""
+        """Exact positions; velocities those of the trajectory being followed (zero at rest); efforts zero."""
         self._require()
         chosen = self._chosen(names)
-        zeros = np.zeros(len(chosen))
-        return JointState(self._time_s, BASE_FRAME, chosen, np.array([self._q[n] for n in chosen]), zeros, zeros)
+        velocities = np.array([self._dq.get(n, 0.0) for n in chosen])
+        return JointState(self._time_s, BASE_FRAME, chosen, np.array([self._q[n] for n in chosen]), velocities,
+                          np.zeros(len(chosen)))
 
     def joint_limits(self, names: Sequence[str] | None = None) -> JointLimits:
         """URDF limits, accelerations from :class:`AccelerationDefaults`."""
@@ -215,13 +217,23 @@ class KinematicDriver(DriverContextMixin):
             return result("refused_limit", str(violation))
         from skills.trajectory import interpolate  # local: skills.trajectory imports ruckig
 
+        try:
+            return self._follow(trajectory, names, start, feedback, allowed_contacts, result, interpolate)
+        finally:
+            self._dq.clear()  # at rest again
+
+    def _follow(self, trajectory: JointTrajectory, names: tuple[str, ...], start: Array,
+                feedback: FeedbackCallback | None, allowed_contacts: Sequence[str],
+                result: Callable[[TrajectoryStatus, str], TrajectoryResult],
+                interpolate: Callable[[JointTrajectory, Array, float], tuple[Array, Array]]) -> TrajectoryResult:
         elapsed = 0.0
         while True:
             elapsed = min(elapsed + self.step_s, trajectory.duration_s)
             previous = {n: self._q[n] for n in names}
-            desired, _ = interpolate(trajectory, start, elapsed)
-            for name, value in zip(names, desired, strict=True):
+            desired, velocity = interpolate(trajectory, start, elapsed)
+            for name, value, speed in zip(names, desired, velocity, strict=True):
                 self._q[name] = float(value)
+                self._dq[name] = float(speed)
             self._time_s += self.step_s
             hit = self._contact(allowed_contacts)
             if hit:

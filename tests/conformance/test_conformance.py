@@ -15,7 +15,16 @@ import numpy as np
 import pytest
 
 from skills.config import MotionConfig
-from skills.driver import BASE_FRAME, OBJECT_KINDS, Detection, JointTrajectory, RobotDriver, TrajectoryPoint
+from skills.driver import (
+    ATTACH_TOLERANCE_M,
+    BASE_FRAME,
+    OBJECT_KINDS,
+    Detection,
+    JointState,
+    JointTrajectory,
+    RobotDriver,
+    TrajectoryPoint,
+)
 from skills.errors import DriverDisconnected, TrajectoryError, UnknownName
 from skills.hand import held_centre_m
 from skills.kinematics import RobotKinematics, Side, chain_joint_names, raw_robot_urdf
@@ -24,6 +33,15 @@ from skills.trajectory import straight_trajectory
 
 MOTION = MotionConfig()
 SIDE_CASES: tuple[Side, Side] = ("left", "right")
+#: Measured speed between two of the driver's joint states, as a share of the velocity limit (the skills plan at
+#: ``MotionConfig.velocity_scale`` of it).
+MAX_SPEED_RATIO = 1.0
+#: Measured acceleration (from the reported velocities) as a share of the acceleration limit; tracking adds some.
+MAX_ACCELERATION_RATIO = 1.5
+#: How far a reported velocity may be from the velocity the positions show, as a share of the velocity limit.
+VELOCITY_AGREEMENT = 0.15
+#: Distances either side of the stated grasp distance at which an attach is tried (m).
+THRESHOLD_MARGIN_M = 0.001
 
 
 @pytest.fixture(scope="module")
@@ -134,6 +152,61 @@ def test_trajectory_reaches_its_goal_within_tolerance(driver: RobotDriver, side:
     measured = driver.joint_state(trajectory.joint_names).positions
     np.testing.assert_allclose(measured, goal, atol=float(np.max(trajectory.goal_tolerance)))
     assert result.duration_s >= trajectory.duration_s - 0.02
+
+
+def _recorded_move(driver: RobotDriver, side: Side) -> tuple[JointTrajectory, list[JointState]]:
+    names = chain_joint_names(side)
+    limits = driver.joint_limits(names)
+    towards_middle = np.sign((limits.lower + limits.upper) / 2 - driver.joint_state(names).positions)
+    delta = 0.35 * towards_middle  # a brisk move of every arm joint, well inside the range
+    delta[0] = 0.0
+    trajectory, _ = _move(driver, side, delta)
+    states: list[JointState] = []
+    assert driver.execute(trajectory, feedback=states.append).ok
+    states.append(driver.joint_state(trajectory.joint_names))
+    return trajectory, states
+
+
+def test_measured_motion_stays_within_the_velocity_and_acceleration_limits(driver: RobotDriver) -> None:
+    """Judged from the driver's own joint states and clock: what a real robot's motion would be judged on."""
+    trajectory, states = _recorded_move(driver, "left")
+    limits = driver.joint_limits(trajectory.joint_names)
+    stamps = np.array([s.stamp_s for s in states])
+    assert len(states) >= 10 and np.all(np.diff(stamps) >= 0)
+    moving = np.diff(stamps) > 0
+    dt = np.diff(stamps)[moving][:, None]
+    speed = np.abs(np.diff([s.positions for s in states], axis=0))[moving] / dt
+    assert np.max(speed / limits.velocity) <= MAX_SPEED_RATIO, np.max(speed / limits.velocity, axis=0)
+    acceleration = np.abs(np.diff([s.velocities for s in states], axis=0))[moving] / dt
+    assert np.max(acceleration / limits.acceleration) <= MAX_ACCELERATION_RATIO
+
+
+def test_reported_velocities_and_efforts_match_the_motion(driver: RobotDriver) -> None:
+    trajectory, states = _recorded_move(driver, "right")
+    limits = driver.joint_limits(trajectory.joint_names)
+    stamps = np.array([s.stamp_s for s in states])
+    positions = np.array([s.positions for s in states])
+    velocities = np.array([s.velocities for s in states])
+    inner = slice(1, len(states) - 1)  # central differences where both neighbours exist
+    span = (stamps[2:] - stamps[:-2])[:, None]
+    shown = (positions[2:] - positions[:-2]) / np.where(span > 0, span, np.inf)
+    assert np.max(np.abs(velocities[inner] - shown) / limits.velocity) <= VELOCITY_AGREEMENT
+    assert np.max(np.abs(velocities)) > 0.1 * float(np.min(limits.velocity))  # it did report motion
+    efforts = np.array([s.efforts for s in states])
+    assert np.all(np.isfinite(efforts)) and np.all(np.abs(efforts) <= limits.effort * 1.001)
+
+
+def test_the_clock_is_monotonic_across_execute_and_connect(driver: RobotDriver) -> None:
+    seen = [driver.time_s(), driver.joint_state().stamp_s]
+    trajectory, states = _recorded_move(driver, "left")
+    seen += [s.stamp_s for s in states] + [driver.time_s()]
+    driver.close()
+    driver.connect(timeout_s=10.0)
+    seen += [driver.time_s(), driver.joint_state().stamp_s]
+    driver.advance(0.1)
+    seen += [driver.time_s(), driver.joint_state().stamp_s]
+    assert np.all(np.diff(seen) >= 0), seen
+    assert seen[-1] > seen[0] + trajectory.duration_s
 
 
 def test_a_target_beyond_a_position_limit_is_refused_and_nothing_moves(driver: RobotDriver) -> None:
@@ -274,6 +347,34 @@ def test_attach_in_the_grasp_region_holds_carries_and_releases(made: DriverUnder
     assert np.linalg.norm(carried - held_centre_m(palm_after, normal_after, probe)) < 0.01  # touching the palm
     assert driver.release(side) == name
     assert driver.held_object(side) is None and driver.release(side) is None
+
+
+@pytest.mark.operator
+def test_grasps_are_refused_just_beyond_the_stated_distance_and_taken_just_inside(
+        made: DriverUnderTest, driver: RobotDriver, kinematics: RobotKinematics) -> None:
+    palm, normal = _palm(driver, kinematics, "left")
+    request = FruitRequest(0.06)
+    probe = _fruit_probe(request)
+    for offset, expected in ((ATTACH_TOLERANCE_M + THRESHOLD_MARGIN_M, "too_far"),
+                             (ATTACH_TOLERANCE_M - THRESHOLD_MARGIN_M, "attached")):
+        made.operator.remove_objects()
+        centre = held_centre_m(palm, normal, probe) + normal * offset
+        name = made.operator.place_fruit(request, tuple(float(v) for v in centre))
+        result = driver.attach("left", name)
+        assert result.status == expected, (offset, result)
+        assert result.distance_m == pytest.approx(offset, abs=THRESHOLD_MARGIN_M / 2)
+    assert driver.release("left") is not None
+
+
+@pytest.mark.operator
+def test_the_scale_counts_only_what_rests_on_it(made: DriverUnderTest, driver: RobotDriver) -> None:
+    scale = next(d for d in driver.detect() if d.kind == "scale")
+    request = FruitRequest(0.06, "cylinder", 0.12)
+    above = scale.top_z_m + request.size_m * 0.8 / 2 + 0.02  # held 2 cm above the plate
+    made.operator.place_fruit(request, (scale.position_m[0], scale.position_m[1], above))
+    driver.advance(0.5)
+    assert not driver.scale_reading().active
+    assert driver.scale_reading().mass_kg == pytest.approx(0.0, abs=0.003)
 
 
 @pytest.mark.operator
