@@ -13,11 +13,13 @@ import json
 from typing import Any
 
 from skills.kinematics import SIDES
+from skills.operator import FruitRequest
 from skills.wire.keys import LAB_OPS, SIM_RESET_OPS
 from twin.sim.bullet import pb
+from twin.sim.conformance import SimOperator
 from twin.sim.embodied import EmbodiedWorld
 from twin.sim.reset import Arrangement, FruitPlacement
-from twin.sim.scene import FruitSpec, remove_fruits, spawn_fruit
+from twin.sim.scene import FruitSpec, remove_fruits
 
 
 def placement_to_json(placement: FruitPlacement) -> dict[str, Any]:
@@ -83,9 +85,9 @@ class SceneService:
                 experimenter.place_in_hand(str(args["name"]), side)
             elif op == "remove_objects":
                 self._remove(args.get("names"))
-            elif op == "place_fruit":
-                spec = FruitSpec(args["shape"], float(args["size_m"]), float(args["mass_kg"]))
-                return spawn_fruit(world.scene, spec, [float(v) for v in args["position_m"]])
+            elif op == "place_fruit":  # as the in-process operator: a fruit put in the air is held there
+                request = FruitRequest(float(args["size_m"]), args["shape"], float(args["mass_kg"]))
+                return SimOperator(world).place_fruit(request, [float(v) for v in args["position_m"]])
             elif op == "set_button_light":
                 world.driver.set_button_light(bool(args["on"]))
             elif op == "describe":

@@ -38,7 +38,7 @@ from typing import Any, Final, Literal
 import numpy as np
 
 from skills.driver import JointState
-from skills.errors import DriverError, SkillsConfigError, TrajectoryError
+from skills.errors import SkillsConfigError, SkillsError, TrajectoryError
 from skills.kinematics import SIDES
 from skills.trajectory import interpolate
 from skills.wire import actions as a
@@ -267,7 +267,7 @@ class RobotServer:
                 self._on_allowed(query)
             elif kind == "trajectory":
                 self._accept(None, what, query)
-        except (MalformedMessage, ValueError, KeyError, TypeError, AttributeError, IndexError, DriverError,
+        except (MalformedMessage, ValueError, KeyError, TypeError, AttributeError, IndexError, SkillsError,
                 TwinError) as error:
             self._count("malformed" if isinstance(error, MalformedMessage) else "refused", f"{kind} {what}: {error}")
             if kind != "trajectory" and query is not None:
@@ -632,7 +632,7 @@ class RobotServer:
             keys.LAB_EXPERIMENTER: self._on_lab, keys.SIM_RESET: self._on_sim_reset}
         try:
             reply = services[key](payload)
-        except (MalformedMessage, ValueError, KeyError, TypeError, AttributeError, DriverError, TwinError) as error:
+        except (MalformedMessage, ValueError, KeyError, TypeError, AttributeError, SkillsError, TwinError) as error:
             self._count("malformed" if isinstance(error, MalformedMessage) else "refused", f"{key}: {error}")
             self._reply_error(query, str(error))
         else:
