@@ -25,6 +25,7 @@ import math
 import os
 import threading
 import time
+import uuid
 from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
@@ -52,7 +53,7 @@ from skills.kinematics import SIDES, Side
 from skills.operator import DriverUnderTest, FruitRequest
 from skills.wire import convert, keys
 from skills.wire import messages as m
-from skills.wire.actions import ZERO_UUID, get_result_request
+from skills.wire.actions import ZERO_UUID, get_result_request, uuid_msg
 from skills.wire.goal_client import GoalSet
 from skills.wire.messages import MalformedMessage, decode, encode, message_class
 from skills.wire.session import DEFAULT_ENDPOINT, Credentials, TlsFiles, endpoint_host, zenoh_config
@@ -644,14 +645,28 @@ class ZenohDriver(DriverContextMixin):
         return bool(self._latest_value(keys.BUTTON_LIGHT).data)
 
     def say(self, text: str) -> None:
-        """Speaks through ``emdb/say``.
+        """Speaks through the robot's speech action (``tts``): a goal, then its result.
 
         Raises:
             DriverDisconnected: no reply.
         """
         self._require()
-        if self._query(keys.SAY, encode(message_class(m.STRING)(data=text), m.STRING), m.STRING) is None:
-            raise DriverDisconnected(self._lost("no reply to say"))
+        goal_id = uuid.uuid4().bytes
+        goal = message_class("emdb_msgs/action/Say_Goal")(text=text, lang_id="en_GB")
+        request = encode(message_class(m.SAY_SEND_GOAL_REQUEST)(goal_id=uuid_msg(goal_id), goal=goal),
+                         m.SAY_SEND_GOAL_REQUEST)
+        accepted = self._query(keys.named_action_key(keys.TTS, "send_goal"), request, m.SEND_GOAL_RESPONSE)
+        if accepted is None:
+            raise DriverDisconnected(self._lost("no reply from the speech action"))
+        if not accepted.accepted:
+            LOG.warning("the robot's speech action refused to say %r", text)
+            return
+        result = self._query(keys.named_action_key(keys.TTS, "get_result"), get_result_request(goal_id),
+                             m.SAY_GET_RESULT_RESPONSE)
+        if result is None:
+            raise DriverDisconnected(self._lost("no result from the speech action"))
+        if result.result.msg:
+            LOG.warning("the robot's speech action: %s", result.result.msg)
 
     # ------------------------------------------------------------------ the lab and the simulator's reset
     def scene_request(self, op: str, **args: Any) -> str:

@@ -40,9 +40,10 @@ LAB_OPS: Final[frozenset[str]] = frozenset(("lay_out", "add", "move_fruit", "pla
 #: The simulator's reset of the world (Gazebo's reset): the robot's home pose by teleport, a checkpoint restored.
 SIM_RESET: Final[str] = "sim/reset"
 SIM_RESET_OPS: Final[frozenset[str]] = frozenset(("home", "set_state"))
-#: What the twin still serves under emdb/: speech (``std_msgs/String``), the hands' attach service (until the
-#: fingers move, issue 28) and the collision check.
-SAY: Final[str] = "emdb/say"
+#: The robot's speech action (``/tts``, as TIAGo's TTS action server; a stand-in type, ``emdb_msgs/action/Say``).
+TTS: Final[str] = "tts"
+#: What the twin still serves under emdb/: the hands' attach service (until the fingers move, issue 28) and the
+#: collision check.
 GRASP: Final[str] = "emdb/grasp"
 COLLISION_CHECK: Final[str] = "emdb/check_collision"
 #: The simulator's controls: let simulated time pass (lockstep), and the objects its contact monitor lets be touched.
@@ -66,9 +67,14 @@ def controller_state_key(controller: str) -> str:
 
 def action_key(controller: str, part: str) -> str:
     """The key of ``part`` (send_goal, get_result, cancel_goal, feedback, status) of ``controller``'s action."""
+    return named_action_key(f"{controller}/{FOLLOW_JOINT_TRAJECTORY}", part)
+
+
+def named_action_key(action: str, part: str) -> str:
+    """The key of ``part`` of the action named ``action`` (``<action>/_action/<part>``, as the bridge maps it)."""
     if part not in ACTION_QUERIES + ACTION_TOPICS:
         raise ValueError(f"action part {part!r}: expected one of {', '.join(ACTION_QUERIES + ACTION_TOPICS)}")
-    return f"{controller}/{FOLLOW_JOINT_TRAJECTORY}/_action/{part}"
+    return f"{action}/_action/{part}"
 
 
 def controller_of(joint: str) -> str | None:

@@ -35,6 +35,10 @@ CUSTOM_MESSAGES: Final[tuple[tuple[str, str], ...]] = (
     ("FollowJointTrajectory_FeedbackMessage", "control_msgs/action/FollowJointTrajectory_FeedbackMessage"),
     ("CancelGoal_Request", "action_msgs/srv/CancelGoal_Request"),
     ("CancelGoal_Response", "action_msgs/srv/CancelGoal_Response"),
+    ("Say_Goal", "emdb_msgs/action/Say_Goal"),
+    ("Say_Result", "emdb_msgs/action/Say_Result"),
+    ("Say_SendGoal_Request", "emdb_msgs/action/Say_SendGoal_Request"),
+    ("Say_GetResult_Response", "emdb_msgs/action/Say_GetResult_Response"),
     ("ObjectHypothesis", "vision_msgs/msg/ObjectHypothesis"),
     ("ObjectHypothesisWithPose", "vision_msgs/msg/ObjectHypothesisWithPose"),
     ("BoundingBox3D", "vision_msgs/msg/BoundingBox3D"),
@@ -76,6 +80,10 @@ FEEDBACK_MESSAGE: Final[str] = f"{FJT}_FeedbackMessage"
 CANCEL_REQUEST: Final[str] = "action_msgs/srv/CancelGoal_Request"
 CANCEL_RESPONSE: Final[str] = "action_msgs/srv/CancelGoal_Response"
 GOAL_STATUS_ARRAY: Final[str] = "action_msgs/msg/GoalStatusArray"
+#: The speech action (a stand-in for PAL's TTS action): its send_goal request and get_result response; the
+#: send_goal response and get_result request have FollowJointTrajectory's layout (accepted + stamp; a UUID).
+SAY_SEND_GOAL_REQUEST: Final[str] = "emdb_msgs/action/Say_SendGoal_Request"
+SAY_GET_RESULT_RESPONSE: Final[str] = "emdb_msgs/action/Say_GetResult_Response"
 GRASP_REQUEST: Final[str] = "emdb_msgs/msg/GraspRequest"
 GRASP_REPLY: Final[str] = "emdb_msgs/msg/GraspReply"
 COLLISION_QUERY: Final[str] = "emdb_msgs/msg/CollisionQuery"

@@ -506,6 +506,11 @@ class PyBulletDriver(DriverContextMixin):
         self._pins[name] = pb.createConstraint(body, -1, -1, -1, pb.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
                                                [0, 0, 0, 1], orientation, physicsClientId=self._client)
 
+    def unpin(self, name: str) -> None:
+        """Lets go of fruit ``name`` if an operator's hand holds it still (no-op otherwise)."""
+        if name in self._pins:
+            pb.removeConstraint(self._pins.pop(name), physicsClientId=self._client)
+
     def release_all(self) -> None:
         """Drops every grasp and pin immediately and restores hand collisions (scene control for resets)."""
         for constraint in self._pins.values():

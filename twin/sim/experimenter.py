@@ -74,6 +74,7 @@ class SimExperimenter:
     def move(self, name: str, xy_m: tuple[float, float]) -> None:
         """Picks fruit ``name`` up by hand and sets it down upright on the table at ``xy_m``; lets it settle."""
         spec = self.scene.fruits[name][1]
+        self.driver.unpin(name)
         place_fruit(self.scene, name, self.rest_position(FruitPlacement(spec, "table", xy_m)))
         LOG.info("experimenter: moved %s to (%.3f, %.3f) on the table", name, *xy_m)
         self.driver.advance(SETTLE_S)

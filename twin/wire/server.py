@@ -52,7 +52,7 @@ from twin.errors import ConfigError, TwinError
 from twin.sim.embodied import EmbodiedWorld
 from twin.sim.scene import robot_description
 from twin.sim.tftree import TfTree, Transform
-from twin.wire.goals import PREEMPTED, Goal, GoalBook, Running, judge, merged_trajectory, path_violation
+from twin.wire.goals import KEPT_GOALS, PREEMPTED, Goal, GoalBook, Running, judge, merged_trajectory, path_violation
 from twin.wire.scene_service import SceneService
 
 LOG = logging.getLogger("emdb.wire")
@@ -140,6 +140,7 @@ class RobotServer:
         self._next_feedback_s = 0.0
         self._wall_origin: tuple[float, float] | None = None
         self._revision = 0  # counts the full state publications; replies carry the revision they follow
+        self._spoken: dict[bytes, str] = {}  # the speech action's goals and what they said
         self._urdf = robot_description(world.twin_config.cache_dir)
         self._tree = TfTree.from_urdf(self._urdf)
 
@@ -182,7 +183,8 @@ class RobotServer:
             self._handles.append(session.declare_queryable(keys.SIM_STEP, self._queue_handler("step", None)))
         self._handles.append(session.declare_queryable(keys.SIM_ALLOWED_CONTACTS,
                                                        self._queue_handler("allowed", None)))
-        for key in (keys.GRASP, keys.COLLISION_CHECK, keys.SAY, keys.LAB_EXPERIMENTER, keys.SIM_RESET):
+        for key in (keys.GRASP, keys.COLLISION_CHECK, keys.LAB_EXPERIMENTER, keys.SIM_RESET,
+                    *(keys.named_action_key(keys.TTS, part) for part in keys.ACTION_QUERIES)):
             self._handles.append(session.declare_queryable(key, self._queue_handler("query", key)))
         self._publish_latched()
         self._declare_liveliness()
@@ -575,6 +577,7 @@ class RobotServer:
             tokens += [("MS", keys.trajectory_key(controller), m.JOINT_TRAJECTORY, qos_chunk()),
                        ("MP", keys.controller_state_key(controller), m.CONTROLLER_STATE, qos_chunk()),
                        ("AS", f"{controller}/{keys.FOLLOW_JOINT_TRAJECTORY}", m.FJT, "")]
+        tokens.append(("AS", keys.TTS, "emdb_msgs/action/Say", ""))
         for kind, key, ros_type, qos in tokens:
             self._handles.append(self._session.liveliness().declare_token(token_key(zid, kind, key, ros_type, qos)))
 
@@ -628,7 +631,10 @@ class RobotServer:
     def _answer(self, key: str, query: Any) -> None:
         payload = self._payload(query)
         services: dict[str, Callable[[bytes], bytes]] = {
-            keys.GRASP: self._on_grasp, keys.COLLISION_CHECK: self._on_collision, keys.SAY: self._on_say,
+            keys.GRASP: self._on_grasp, keys.COLLISION_CHECK: self._on_collision,
+            keys.named_action_key(keys.TTS, "send_goal"): self._on_tts_goal,
+            keys.named_action_key(keys.TTS, "get_result"): self._on_tts_result,
+            keys.named_action_key(keys.TTS, "cancel_goal"): self._on_tts_cancel,
             keys.LAB_EXPERIMENTER: self._on_lab, keys.SIM_RESET: self._on_sim_reset}
         try:
             reply = services[key](payload)
@@ -668,9 +674,28 @@ class RobotServer:
                                           tuple(request.allowed))
         return encode(message_class(m.STRING)(data=hit), m.STRING)
 
-    def _on_say(self, payload: bytes) -> bytes:
-        self.driver.say(decode(payload, m.STRING).data)
-        return encode(message_class(m.STRING)(data=""), m.STRING)
+    def _on_tts_goal(self, payload: bytes) -> bytes:
+        """The speech action: the twin speaks at once, so the goal has its result when it is accepted."""
+        request = decode(payload, m.SAY_SEND_GOAL_REQUEST)
+        text = str(request.goal.text)
+        self.driver.say(text)
+        self._spoken[a.uuid_bytes(request.goal_id)] = text
+        while len(self._spoken) > KEPT_GOALS:
+            del self._spoken[next(iter(self._spoken))]
+        return a.send_goal_response(True, self.driver.time_s())
+
+    def _on_tts_result(self, payload: bytes) -> bytes:
+        uuid = a.uuid_bytes(decode(payload, m.GET_RESULT_REQUEST).goal_id)
+        spoken = self._spoken.get(uuid)
+        result = message_class("emdb_msgs/action/Say_Result")(text=spoken or "",
+                                                             msg="" if spoken is not None else "unknown goal")
+        return encode(message_class(m.SAY_GET_RESULT_RESPONSE)(
+            status=a.STATUS_SUCCEEDED if spoken is not None else 0, result=result), m.SAY_GET_RESULT_RESPONSE)
+
+    def _on_tts_cancel(self, payload: bytes) -> bytes:
+        uuid = a.uuid_bytes(decode(payload, m.CANCEL_REQUEST).goal_info.goal_id)
+        code = a.CANCEL_ERROR_GOAL_TERMINATED if uuid in self._spoken else a.CANCEL_ERROR_UNKNOWN_GOAL_ID
+        return a.cancel_response(code, [])
 
     def _on_lab(self, payload: bytes) -> bytes:
         return self._on_scene(payload, keys.LAB_OPS, keys.LAB_EXPERIMENTER)

@@ -42,7 +42,7 @@ def intruder(served: Served) -> Iterator[object]:
 
 def queried_keys() -> list[str]:
     found = [keys.SIM_STEP, keys.SIM_ALLOWED_CONTACTS, keys.SIM_RESET, keys.LAB_EXPERIMENTER, keys.GRASP,
-             keys.COLLISION_CHECK, keys.SAY]
+             keys.COLLISION_CHECK, *(keys.named_action_key(keys.TTS, p) for p in keys.ACTION_QUERIES)]
     for controller in keys.CONTROLLERS:
         found += [keys.action_key(controller, part) for part in keys.ACTION_QUERIES]
     return found
