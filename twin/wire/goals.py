@@ -187,11 +187,11 @@ class GoalBook:
             self._anonymous += 1
             key = b"topic" + self._anonymous.to_bytes(11, "little")
         self.goals[key] = goal
-        while len(self.goals) > KEPT_GOALS:
-            oldest = next(iter(self.goals))
-            if self.goals[oldest].active:
+        while len(self.goals) > KEPT_GOALS:  # forget the oldest finished goal (active ones stay)
+            finished = next((k for k, g in self.goals.items() if not g.active), None)
+            if finished is None:
                 break
-            del self.goals[oldest]
+            del self.goals[finished]
 
     def get(self, uuid: bytes) -> Goal | None:
         """The goal of ``uuid``, or None."""
