@@ -49,6 +49,8 @@ COLLISION_CHECK: Final[str] = "emdb/check_collision"
 #: The simulator's controls: let simulated time pass (lockstep), and the objects its contact monitor lets be touched.
 SIM_STEP: Final[str] = "sim/step"
 SIM_ALLOWED_CONTACTS: Final[str] = "sim/allowed_contacts"
+#: Realtime simulator only: pause (``std_msgs/Bool`` true) or resume the physics and its clock.
+SIM_PAUSE: Final[str] = "sim/pause"
 #: Each controller's trajectory action, ``/<controller>/follow_joint_trajectory``.
 FOLLOW_JOINT_TRAJECTORY: Final[str] = "follow_joint_trajectory"
 ACTION_QUERIES: Final[tuple[str, ...]] = ("send_goal", "get_result", "cancel_goal")

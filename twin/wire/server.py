@@ -107,7 +107,7 @@ class ServeConfig:
 
 Work = tuple[str, Any]
 #: Work the physics thread does between the feedback calls of an executing trajectory (the rest waits).
-DURING_MOTION: Final[frozenset[str]] = frozenset(("action", "step", "allowed", "trajectory"))
+DURING_MOTION: Final[frozenset[str]] = frozenset(("action", "step", "allowed", "trajectory", "pause"))
 
 
 class RobotServer:
@@ -136,6 +136,7 @@ class RobotServer:
         self._permit_s = math.inf  # lockstep: an execute may run until this robot time
         self._step_query: Any = None  # lockstep: the step request answered when the permit is used up
         self._stopping = threading.Event()
+        self._paused = False  # realtime: sim/pause stopped the clock
         self._next_perception_s = 0.0
         self._next_feedback_s = 0.0
         self._wall_origin: tuple[float, float] | None = None
@@ -183,6 +184,8 @@ class RobotServer:
             self._handles.append(session.declare_queryable(keys.SIM_STEP, self._queue_handler("step", None)))
         self._handles.append(session.declare_queryable(keys.SIM_ALLOWED_CONTACTS,
                                                        self._queue_handler("allowed", None)))
+        if not self.lockstep:  # lockstep time stands still between steps anyway
+            self._handles.append(session.declare_queryable(keys.SIM_PAUSE, self._queue_handler("pause", None)))
         for key in (keys.GRASP, keys.COLLISION_CHECK, keys.LAB_EXPERIMENTER, keys.SIM_RESET,
                     *(keys.named_action_key(keys.TTS, part) for part in keys.ACTION_QUERIES)):
             self._handles.append(session.declare_queryable(key, self._queue_handler("query", key)))
@@ -199,9 +202,9 @@ class RobotServer:
         self._stopping = stop
         period = self.driver.monitor_period_s
         while not stop.is_set():
-            work = self._next(0.05 if self.lockstep else 0.0)
+            work = self._next(0.05 if self.lockstep or self._paused else 0.0)
             if work is None:
-                if not self.lockstep:
+                if not self.lockstep and not self._paused:
                     self.driver.advance(period)
                     self._pace()
                     self._publish_state()
@@ -209,7 +212,8 @@ class RobotServer:
                         self._publish_perception()
                 continue
             self._guarded(work)
-            if not self.lockstep and any(g.status == a.STATUS_ACCEPTED for g in self.book.active()):
+            if not self.lockstep and not self._paused and \
+                    any(g.status == a.STATUS_ACCEPTED for g in self.book.active()):
                 time.sleep(GATHER_S)  # the other parts of a whole-body move are right behind
                 while (more := self._next(0.0, DURING_MOTION)) is not None:
                     self._guarded(more)
@@ -267,6 +271,8 @@ class RobotServer:
                 self._on_step(query)
             elif kind == "allowed":
                 self._on_allowed(query)
+            elif kind == "pause":
+                self._on_pause(query)
             elif kind == "trajectory":
                 self._accept(None, what, query)
         except (MalformedMessage, ValueError, KeyError, TypeError, AttributeError, IndexError, SkillsError,
@@ -480,6 +486,10 @@ class RobotServer:
             self._guarded(work)
         if self.lockstep:
             self._wait_for_permit()
+        while self._paused and not self._restart and not self._stopping.is_set():
+            work = self._next(0.05, DURING_MOTION)  # paused mid-motion: time stands still, requests are answered
+            if work is not None:
+                self._guarded(work)
 
     def _wait_for_permit(self) -> None:
         """Lockstep: once the step's time is used up, answer it and wait for the next (or a change of plan)."""
@@ -540,6 +550,12 @@ class RobotServer:
             self._publish_all()
         self._reply(query, keys.SIM_STEP, encode(message_class(m.STEP_REPLY)(
             clock=convert.ros_time(self.driver.time_s()), executing=executing), m.STEP_REPLY))
+
+    def _on_pause(self, query: Any) -> None:
+        """Realtime: pauses (``data`` true) or resumes the simulation, as Gazebo's pause; the clock stops with it."""
+        self._paused = bool(decode(self._payload(query), m.BOOL).data)
+        self._wall_origin = None  # the wall clock went on while paused: pace from now
+        self._reply(query, keys.SIM_PAUSE, encode(message_class(m.STRING)(data=""), m.STRING))
 
     def _on_allowed(self, query: Any) -> None:
         names = tuple(str(n) for n in decode(self._payload(query), m.ALLOWED_CONTACTS).names)

@@ -272,3 +272,30 @@ def test_latched_topics_tf_tree_and_liveliness_as_the_bridge_offers_them(client:
     finally:
         for subscriber in subscribers:
             subscriber.undeclare()  # type: ignore[no-untyped-call]
+
+
+def test_the_simulators_pause_stops_its_clock_and_resume_restarts_it(client: Client) -> None:
+    clock: list[float] = []
+
+    def on_clock(sample: Any) -> None:
+        msg = STORE.deserialize_cdr(sample.payload.to_bytes(), "rosgraph_msgs/msg/Clock")
+        clock.append(msg.clock.sec + msg.clock.nanosec * 1e-9)
+
+    subscriber = client.session.declare_subscriber("clock", on_clock)
+
+    def pause(on: bool) -> None:
+        flag = bytes(STORE.serialize_cdr(T["std_msgs/msg/Bool"](data=on), "std_msgs/msg/Bool"))
+        assert [r for r in client.session.get("sim/pause", payload=flag, timeout=5.0) if r.ok is not None]
+
+    try:
+        pause(True)
+        time.sleep(0.3)
+        frozen = clock[-1] if clock else 0.0
+        time.sleep(0.5)
+        assert not clock or max(clock[-5:]) <= frozen + 1e-9
+        pause(False)
+        time.sleep(0.5)
+        assert clock and clock[-1] > frozen + 0.3
+    finally:
+        pause(False)
+        subscriber.undeclare()  # type: ignore[no-untyped-call]
