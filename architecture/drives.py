@@ -6,6 +6,7 @@ import math
 from dataclasses import dataclass
 from typing import Any, ClassVar
 
+from architecture.exactmath import exp
 from architecture.nodes import Node
 
 
@@ -35,7 +36,7 @@ def exponential_evaluation(x: float, min_eval: float, rate: float) -> float:
         return 1.0
     if math.isclose(x, 1.0):
         return 0.0
-    return (1.0 - min_eval) * math.exp(-rate * x) + min_eval
+    return (1.0 - min_eval) * exp(-rate * x) + min_eval
 
 
 @dataclass

@@ -1,9 +1,10 @@
-"""What a run's numbers depend on beyond its seed: the BLAS kernel, the numeric libraries, the CPU.
+"""Where a run was made: the numeric engine, the numeric libraries, the CPU (``provenance.json`` in its folder).
 
-The numpy kernel's float32 results depend on the CPU kernel numpy's OpenBLAS runs (``docs/fidelity.md``, "The BLAS
-kernel"): same seed, same output holds per BLAS kernel, not across machines. A run therefore records where it was
-made (``provenance.json`` in its folder) and a resume on a machine whose BLAS kernel differs says so. No heavy
-imports: this module loads neither torch nor numba.
+The classifier engine's results do not depend on the CPU or its BLAS kernel (``docs/fidelity.md``, "One numeric
+engine"), so a run's bits depend on its seed, its config, the engine (:data:`architecture.classifier.ENGINE`) and
+numpy's random generator. The machine is still recorded (CPU model, AVX-512, the BLAS kernel numpy would use
+outside the learning path) so that a report can show where its runs were made, and a resume with another engine or
+numpy says so. No heavy imports: this module loads neither torch nor numba.
 """
 
 from __future__ import annotations
@@ -21,10 +22,12 @@ from typing import Any, Final, cast
 
 import numpy as np
 
+from architecture.classifier.config import ENGINE
+
 LOG = logging.getLogger("emdb.provenance")
 PROVENANCE_FILE: Final = "provenance.json"
 #: The fields whose difference can change a run's bits (the rest are informative).
-BIT_FIELDS: Final[tuple[str, ...]] = ("blas_core", "numpy", "torch")
+BIT_FIELDS: Final[tuple[str, ...]] = ("engine", "numpy")
 
 
 def numpy_blas_library() -> str:
@@ -37,7 +40,7 @@ def numpy_blas_library() -> str:
 def numpy_blas_core() -> str:
     """The CPU kernel numpy's OpenBLAS runs on in this process (``"SkylakeX"``, ``"Haswell"``...), or ``""``.
 
-    The numpy kernel's float32 results depend on it: the documented reproductions ran on ``SkylakeX``."""
+    Informative only: the learning path calls no BLAS."""
     path = numpy_blas_library()
     if not path:
         return ""
@@ -70,9 +73,10 @@ def _version(package: str) -> str:
 
 
 def current_provenance() -> dict[str, str]:
-    """This process's numeric setting: BLAS kernel, library versions, CPU model and AVX-512 support, Python."""
+    """This process's numeric setting: the engine, library versions, BLAS kernel, CPU model and AVX-512 support,
+    Python."""
     cpu_info = _cpu_info()
-    return {"blas_core": numpy_blas_core(), "numpy": np.__version__, "torch": _version("torch"),
+    return {"engine": ENGINE, "blas_core": numpy_blas_core(), "numpy": np.__version__, "torch": _version("torch"),
             "cpu": _cpu_model(cpu_info), "avx512f": "yes" if " avx512f" in cpu_info else "no",
             "python": platform.python_version(), "machine": platform.machine()}
 
@@ -92,12 +96,13 @@ def read_provenance(run_dir: Path) -> dict[str, Any]:
     return data
 
 
-def blas_cores_of(run_dirs: Sequence[Path]) -> dict[str, int]:
-    """How many of ``run_dirs`` were started on each BLAS kernel (``"unknown"``: no record)."""
+def started_counts(run_dirs: Sequence[Path], field: str) -> dict[str, int]:
+    """How many of ``run_dirs`` were started with each value of a provenance field (``engine``, ``cpu``...;
+    ``"unknown"``: no record)."""
     counts: dict[str, int] = {}
     for run_dir in run_dirs:
-        core = str(read_provenance(run_dir)["started"].get("blas_core", "")) or "unknown"
-        counts[core] = counts.get(core, 0) + 1
+        value = str(read_provenance(run_dir)["started"].get(field, "")) or "unknown"
+        counts[value] = counts.get(value, 0) + 1
     return dict(sorted(counts.items()))
 
 

@@ -26,20 +26,14 @@ from typing import Any
 
 import numpy as np
 
-from architecture.classifier import (
-    DEFAULT_TRAINING_KERNEL,
-    TRAINING_KERNELS,
-    ClassifierBank,
-    ClassifierConfig,
-    NumpyKernelMode,
-)
+from architecture.classifier import ENGINE, ClassifierBank, ClassifierConfig
 from architecture.errors import ArchitectureError, ClassifierConfigError
 from architecture.validation import Validator
 
 BANK_FILE = "classifiers.pt"
 POINTS_FILE = "points.npz"
-#: ``training_kernel`` of a saved config that predates the field: those runs trained with the numpy kernel.
-KERNEL_OF_OLD_CONFIGS = "numpy"
+#: The engine named by a saved config from before the fixed-order engine (its ``training_kernel`` field).
+LEGACY_ENGINE_PREFIX = "openblas-"
 
 
 class ClassCapacityError(ArchitectureError, RuntimeError):
@@ -55,22 +49,22 @@ class PerceptualClassConfig:
         train_margin: train when ``|c - (2 * sigmoid - 1)| > train_margin`` (c = +1 point, -1 anti-point).
         clamp_below: sigmoid outputs below this are reported as probability 0.
         containment_threshold: minimum container probability of every contained positive point.
-        training_kernel: how the classifiers train: ``"numpy"`` (the default: the kernel whose results every
-            reproduction and study in the repository holds bit for bit) or ``"compiled"`` (numba, ~2.6x faster);
-            the two agree within float32 rounding (``docs/fidelity.md``). It is how training is computed, not
-            stored state: a memory trained with either loads into a store with either.
+        numeric_engine: the engine the classes were trained with (:data:`architecture.classifier.ENGINE`, the
+            only one this version runs). It is how training was computed, not stored state: a memory trained
+            with another engine loads into a store (``same_rules`` ignores it), but a store trains only with
+            :data:`~architecture.classifier.ENGINE`, so an exact resume of a run made with another engine is
+            refused.
     """
 
     capacity: int = 15000
     train_margin: float = 0.4
     clamp_below: float = 0.01
     containment_threshold: float = 0.9
-    training_kernel: str = DEFAULT_TRAINING_KERNEL
+    numeric_engine: str = ENGINE
 
     def __post_init__(self) -> None:
         check = Validator(ClassifierConfigError)
         check.integer("capacity", self.capacity, 1)
-        check.choice("training_kernel", self.training_kernel, TRAINING_KERNELS)
         for name, low, high in (("train_margin", 0.0, 2.0), ("clamp_below", 0.0, 1.0),
                                 ("containment_threshold", 0.0, 1.0)):
             check.number(name, getattr(self, name), low, high)
@@ -81,15 +75,16 @@ class PerceptualClassConfig:
 
     @classmethod
     def from_dict(cls, values: dict[str, Any]) -> PerceptualClassConfig:
-        """A config from a saved ``dataclasses.asdict`` dict; one saved before ``training_kernel`` existed gets
-        ``"numpy"``, the kernel it was trained with, so resuming such a run stays exact."""
+        """A config from a saved ``dataclasses.asdict`` dict. One saved before the fixed-order engine names the
+        engine it trained with as ``openblas-<training_kernel>`` (``openblas-numpy`` when it predates that field)."""
         fields = dict(values)
-        fields.setdefault("training_kernel", KERNEL_OF_OLD_CONFIGS)
+        if "numeric_engine" not in fields:
+            fields["numeric_engine"] = LEGACY_ENGINE_PREFIX + str(fields.pop("training_kernel", "numpy"))
         return cls(**fields)
 
     def same_rules(self, other: PerceptualClassConfig) -> bool:
-        """Whether ``other`` has the same rules (every field but ``training_kernel``): what stored classes need."""
-        return dataclasses.replace(other, training_kernel=self.training_kernel) == self
+        """Whether ``other`` has the same rules (every field but ``numeric_engine``): what stored classes need."""
+        return dataclasses.replace(other, numeric_engine=self.numeric_engine) == self
 
 
 class _PointBuffer:
@@ -141,18 +136,25 @@ class PerceptualClassStore:
         bank_config: network and training schedule of every class.
         class_config: point rules and thresholds.
         rng: the run's generator (initial weights and training shuffles are drawn from it).
-        numpy_kernel: how the numpy training kernel runs (:data:`architecture.classifier.NumpyKernelMode`; the
-            same bits in every mode).
+
+    Raises:
+        ClassifierConfigError: ``class_config.numeric_engine`` is not this version's engine (an exact resume of a
+            run made with another engine cannot continue its numbers).
     """
 
     def __init__(self, bank_config: ClassifierConfig, class_config: PerceptualClassConfig,
-                 rng: np.random.Generator, numpy_kernel: NumpyKernelMode = "auto") -> None:
+                 rng: np.random.Generator) -> None:
+        if class_config.numeric_engine != ENGINE:
+            raise ClassifierConfigError(
+                f"perceptual_class.numeric_engine={class_config.numeric_engine!r}: this run was made with another "
+                f"numeric engine; this version trains only with {ENGINE!r}, so it cannot continue the run's "
+                "numbers exactly: start a new run (its memory can still be loaded with --memory), or resume it "
+                "with the emdb-twin version that made it")
         self.bank_config = bank_config
         self.class_config = class_config
         self._rng = rng
         self._dim = bank_config.layer_sizes[0]
-        self._bank = ClassifierBank(bank_config, training_kernel=class_config.training_kernel,
-                                    numpy_kernel=numpy_kernel)
+        self._bank = ClassifierBank(bank_config)
         self._buffers: list[_PointBuffer] = []
         self._has_points = np.zeros(32, dtype=bool)
         self._has_antipoints = np.zeros(32, dtype=bool)

@@ -8,20 +8,24 @@ from itertools import accumulate
 
 import numpy as np
 
+from architecture.exactmath import exp
+
 
 def softmax_cumulative(values: Sequence[float], temperature: float) -> list[float]:
     """The cumulative softmax probabilities of ``values / temperature`` that ``Generator.choice`` searches.
 
-    numpy's arithmetic on Python floats: the scaled values, their maximum subtracted, numpy's ``exp`` (one call,
-    so its bits on every machine), numpy's sum of the weights (its pairwise order), each weight divided by it,
-    summed in order (``cumsum``) and divided by the last sum. The same float64 values as the array code
-    (``tests/architecture/test_selection.py``) at about a sixth of its per-call cost on a few values.
+    On Python floats, in a fixed order, with the same bits on every CPU: the scaled values, their maximum
+    subtracted, :func:`architecture.exactmath.exp` of each (not numpy's CPU-dispatched ``exp``), the weights summed
+    left to right, each weight divided by that sum, the quotients summed in order (``cumsum``) and divided by the
+    last sum, as ``Generator.choice(p=...)`` normalises them.
     """
     scaled = [value / temperature for value in values]
     top = max(scaled)
-    weights = np.exp(np.array([value - top for value in scaled], dtype=np.float64))
-    total = float(weights.sum())
-    cumulative = list(accumulate(weight / total for weight in weights.tolist()))
+    weights = [exp(value - top) for value in scaled]
+    total = 0.0
+    for weight in weights:
+        total += weight
+    cumulative = list(accumulate(weight / total for weight in weights))
     last = cumulative[-1]
     return [value / last for value in cumulative]
 

@@ -105,13 +105,15 @@ def _max_weight_difference(bank: ClassifierBank, slot: int, model: PerceptualMLP
 
 def test_one_training_step_matches_torch_autograd_and_adam() -> None:
     rng = np.random.default_rng(2)
-    bank = ClassifierBank()
+    bank = ClassifierBank(ClassifierConfig(epochs=1))  # one epoch of one batch of 50: one Adam step
     slot = bank.allocate(rng)
     model, optimizer = _torch_model_and_optimizer(bank, slot)
     x, y = _box_data(rng, 50)
-    w = np.where(y > 0.5, 3.0, 0.6)
+    n_pos = y.sum()
+    w = np.where(y > 0.5, 50 / (2 * n_pos), 50 / (2 * (50 - n_pos)))
     before = bank.mlp_state_dict(slot)["layers.0.weight"].clone()
-    bank.train_step(slot, x, y, w)
+    bank.train(slot, x, y, rng)
+    assert bank.steps(slot) == 1
     _torch_step(model, optimizer, x, y, w)
     assert float((bank.mlp_state_dict(slot)["layers.0.weight"] - before).abs().max()) > 5e-4  # it moved ~lr
     assert _max_weight_difference(bank, slot, model) < 1e-6
@@ -122,11 +124,10 @@ def test_one_training_step_matches_torch_autograd_and_adam() -> None:
     np.testing.assert_allclose(m_ours, m_torch, atol=1e-7)
 
 
-@pytest.mark.parametrize("kernel", ["compiled", "numpy"])
-def test_full_training_call_matches_torch_on_identical_batches(kernel: str) -> None:
+def test_full_training_call_matches_torch_on_identical_batches() -> None:
     """Replays ``train``'s own shuffles in torch: 3 epochs of a 130-point window (batches 50, 50, 30)."""
     cfg = ClassifierConfig(epochs=3)
-    bank = ClassifierBank(cfg, training_kernel=kernel)
+    bank = ClassifierBank(cfg)
     rng = np.random.default_rng(3)
     slot = bank.allocate(rng)
     model, optimizer = _torch_model_and_optimizer(bank, slot)
@@ -166,10 +167,9 @@ def test_training_learns_a_box_and_class_absent_weight() -> None:
     assert bank.prob(only_pos, x_test).mean() > 0.9
 
 
-@pytest.mark.parametrize("kernel", ["compiled", "numpy"])
-def test_early_stopping_stops_once_no_sample_triggers(kernel: str) -> None:
+def test_early_stopping_stops_once_no_sample_triggers() -> None:
     rng = np.random.default_rng(5)
-    bank = ClassifierBank(ClassifierConfig(early_stopping=True), training_kernel=kernel)
+    bank = ClassifierBank(ClassifierConfig(early_stopping=True))
     slot = bank.allocate(rng)
     x = rng.random((400, 10))
     x = x[np.abs(x[:, 0] - 0.5) > 0.15][:200]  # a separable half-space with a gap at the boundary

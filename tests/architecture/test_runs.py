@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 
 from architecture.checkpoint import read_loop
+from architecture.classifier import ENGINE
 from architecture.config import CONDITION_NAMES, builtin_condition, load_condition
 from architecture.errors import ArchitectureConfigError
-from architecture.numeric_provenance import PROVENANCE_FILE, blas_cores_of, current_provenance, read_provenance
+from architecture.numeric_provenance import PROVENANCE_FILE, current_provenance, read_provenance, started_counts
 from architecture.run import RunConfig, resume, run, run_rng
 from twin.env.factory import make_world
 from twin.world.config import StageConfig, WorldConfig
@@ -154,13 +155,22 @@ def test_a_run_records_its_numeric_setting_and_a_resume_elsewhere_warns(
     with caplog.at_level(logging.WARNING, logger="emdb.provenance"):
         resume(folder, make_world("discrete", SHORT, rng), rng=rng, stop_after_iterations=10)
     assert not caplog.records  # the same machine: nothing to say
-    # As if the run had been started on a CPU whose OpenBLAS runs another kernel:
+    # Another CPU (another BLAS kernel) changes no bit: nothing to say. Another numpy may: a warning.
     data = read_provenance(folder)
     data["started"]["blas_core"] = "Zen-from-elsewhere"
+    data["started"]["cpu"] = "a CPU from elsewhere"
+    (folder / PROVENANCE_FILE).write_text(json.dumps(data))
+    rng = run_rng(3)
+    with caplog.at_level(logging.WARNING, logger="emdb.provenance"):
+        resume(folder, make_world("discrete", SHORT, rng), rng=rng, stop_after_iterations=15)
+    assert not caplog.records
+    data = read_provenance(folder)
+    data["started"]["numpy"] = "0.0-from-elsewhere"
     (folder / PROVENANCE_FILE).write_text(json.dumps(data))
     rng = run_rng(3)
     with caplog.at_level(logging.WARNING, logger="emdb.provenance"):
         assert resume(folder, make_world("discrete", SHORT, rng), rng=rng).done
-    assert "blas_core: Zen-from-elsewhere ->" in caplog.text and "may round differently" in caplog.text
-    assert len(read_provenance(folder)["resumed"]) == 2
-    assert blas_cores_of([folder, tmp_path / "no-record"]) == {"Zen-from-elsewhere": 1, "unknown": 1}
+    assert "numpy: 0.0-from-elsewhere ->" in caplog.text and "may round differently" in caplog.text
+    assert len(read_provenance(folder)["resumed"]) == 3
+    assert started_counts([folder, tmp_path / "no-record"], "cpu") == {"a CPU from elsewhere": 1, "unknown": 1}
+    assert started_counts([folder], "engine") == {ENGINE: 1}

@@ -8,7 +8,6 @@ import os
 from pathlib import Path
 from typing import Any
 
-from architecture.classifier import TRAINING_KERNELS
 from twin.cli.progress import Progress
 from twin.cli.study import add_executor_arguments
 from twin.experiment.report import CONDITION_ORDER, AnalysisConfig
@@ -19,8 +18,7 @@ def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
     """Converts the parsed arguments into a :class:`ReproduceConfig`."""
     analysis = dataclasses.replace(AnalysisConfig(), smoothing_window_trials=args.smoothing)
     return ReproduceConfig(out_dir=Path(args.out), seeds=args.seeds, jobs=args.jobs, trials=args.trials,
-                           conditions=tuple(args.conditions), ray_address=args.ray, analysis=analysis,
-                           training_kernel=args.training_kernel)
+                           conditions=tuple(args.conditions), ray_address=args.ray, analysis=analysis)
 
 
 def show_figure(path: Path) -> None:
@@ -70,11 +68,6 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--trials", type=int, default=defaults.trials, help="trials per run (default: 750)")
     parser.add_argument("--conditions", nargs="+", choices=CONDITION_ORDER, default=list(defaults.conditions),
                         help="conditions to run (default: all three)")
-    parser.add_argument("--training-kernel", choices=TRAINING_KERNELS, default=defaults.training_kernel,
-                        help="the classifiers' training kernel: numpy (default; the documented reproductions' "
-                             "files byte for byte) or compiled (numba, other float32 rounding; half the default's time "
-                             "per training call on an AVX-512 Intel machine, no faster on an AVX2 AMD one, "
-                             "docs/benchmarks.md)")
     parser.add_argument("--smoothing", type=int, default=defaults.analysis.smoothing_window_trials,
                         help="Fig. 4 centred moving-average window in trials (default: %(default)s)")
     parser.add_argument("--no-show", dest="show", action="store_false",

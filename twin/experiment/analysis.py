@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from architecture.numeric_provenance import blas_cores_of
+from architecture.numeric_provenance import started_counts
 from twin.experiment.decline import decline_findings, decline_markdown
 from twin.experiment.figures.activation_areas import (
     AreaSeries,
@@ -52,6 +52,7 @@ from twin.experiment.report import (
     write_summary_json,
 )
 from twin.experiment.run_folder import RunResult, iterations_per_trial, stage_ends, world_config
+from twin.experiment.run_hashes import hashes_of_runs
 from twin.experiment.stats import (
     TrialCurve,
     curve_over_seeds,
@@ -360,7 +361,9 @@ def analyse(runs: Sequence[RunResult], out_dir: Path, trials: int, config: Analy
     checks = level_checks(summaries, config)
     checks += link_checks(full_goals, summaries["full"].representative_seed if "full" in summaries else None)
     extra = {"trials_analysed": trials, "stage_boundary_trials": list(boundaries),
-             "blas_cores": blas_cores_of([run.run_dir for run in runs])}
+             "engines": started_counts([run.run_dir for run in runs], "engine"),
+             "cpus": started_counts([run.run_dir for run in runs], "cpu"),
+             "run_files_sha256": hashes_of_runs([run.run_dir for run in runs])}
     files["summary"] = write_summary_json(out_dir / SUMMARY_FILE, summary_dict(summaries, checks, config, extra))
     files["report"] = out_dir / REPORT_FILE
     files["report"].write_text(render_report(summaries, checks, config, sections))

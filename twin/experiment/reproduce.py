@@ -16,9 +16,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from architecture.classifier import DEFAULT_TRAINING_KERNEL, TRAINING_KERNELS
-from architecture.perceptual_class import PerceptualClassConfig
-from twin.errors import CHECKS, ConfigError, TwinError, check_int
+from twin.errors import ConfigError, TwinError, check_int
 from twin.experiment.executor import ExecutorConfig, pending, run_tasks
 from twin.experiment.report import CONDITION_ORDER, AnalysisConfig
 from twin.experiment.run_folder import is_done, load_run, run_folder_name
@@ -41,7 +39,6 @@ class RunSpec:
         trials: trial target of the run.
         run_dir: its run folder.
         world: world kind handed to the runner (``discrete``).
-        training_kernel: the perceptual classes' training kernel (``perceptual_class.training_kernel``).
     """
 
     condition: str
@@ -49,7 +46,6 @@ class RunSpec:
     trials: int
     run_dir: Path
     world: str = "discrete"
-    training_kernel: str = DEFAULT_TRAINING_KERNEL
 
 
 @dataclass(frozen=True)
@@ -65,8 +61,6 @@ class ReproduceConfig:
         world: world kind for every run.
         ray_address: None = local worker processes; ``"local"`` = a local Ray instance; else a Ray cluster.
         analysis: analysis choices and the issue's thresholds.
-        training_kernel: ``numpy`` (the default; the documented reproductions' files byte for byte) or
-            ``compiled`` (numba, other float32 rounding).
     """
 
     out_dir: Path = Path("runs/reproduction")
@@ -77,10 +71,8 @@ class ReproduceConfig:
     world: str = "discrete"
     ray_address: str | None = None
     analysis: AnalysisConfig = field(default_factory=AnalysisConfig)
-    training_kernel: str = DEFAULT_TRAINING_KERNEL
 
     def __post_init__(self) -> None:
-        CHECKS.choice("reproduce.training_kernel", self.training_kernel, TRAINING_KERNELS)
         for name in ("seeds", "trials"):
             check_int(f"reproduce.{name}", getattr(self, name), 1)
         check_int("reproduce.jobs", self.jobs, 1, none_allowed=True)
@@ -112,14 +104,13 @@ ReproduceProgress = Callable[[int, int, int, int], None]
 
 def execute_run(spec: RunSpec) -> None:
     """Runs (or resumes) one run into ``spec.run_dir`` with the architecture's runner; called in a worker."""
-    run_one(spec.condition, spec.seed, spec.trials, spec.run_dir, spec.world,
-            PerceptualClassConfig(training_kernel=spec.training_kernel))
+    run_one(spec.condition, spec.seed, spec.trials, spec.run_dir, spec.world)
 
 
 def plan_runs(config: ReproduceConfig) -> list[RunSpec]:
     """Every (condition, seed) run of ``config``, conditions in the given order, seeds ascending."""
     return [RunSpec(condition, seed, config.trials, config.runs_dir / run_folder_name(condition, seed),
-                    config.world, config.training_kernel)
+                    config.world)
             for condition in config.conditions for seed in range(config.seeds)]
 
 

@@ -43,6 +43,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from architecture.classifier.config import ENGINE
 from architecture.config import ConditionConfig, condition_from_toml
 from architecture.errors import ArchitectureError
 from architecture.perceptual_class import PerceptualClassConfig
@@ -52,6 +53,7 @@ from twin.errors import TwinError
 from twin.experiment.executor import ExecutorConfig, ExecutorProgress, run_tasks
 from twin.experiment.inference import Interval, WelchTest, mean_interval, welch_test
 from twin.experiment.run_folder import is_done, read_trials
+from twin.experiment.run_hashes import hashes_of_runs
 from twin.experiment.runs import resolve_condition, run_one
 
 RUNS_SUBDIR = "runs"
@@ -504,7 +506,7 @@ def results_dict(results: Sequence[VariantResult], study: Study) -> dict[str, An
                      "welch_t": clean(test.t) if test else None, "welch_df": clean(test.df) if test else None,
                      "p_value": clean(test.p_value) if test else None})
     return {"study": study.name, "trials": study.trials, "final_trials": list(study.final_trials),
-            "seeds": list(study.seeds), "world": study.world, "variants": rows}
+            "seeds": list(study.seeds), "world": study.world, "variants": rows, "engine": ENGINE}
 
 
 @dataclass(frozen=True)
@@ -557,7 +559,9 @@ def summarise_study(study: Study, out_dir: Path, runs: Sequence[StudyRun], runni
              "json": out_dir / "study.json", "report": out_dir / "study.md"}
     plot_study_curves(results, study.final_trials, files["curves"])
     plot_final_levels(results, study.final_trials, files["finals"])
-    files["json"].write_text(json.dumps(results_dict(results, study), indent=1) + "\n")
+    values = {**results_dict(results, study),
+              "run_files_sha256": hashes_of_runs([run.run_dir for run in runs if is_done(run.run_dir)])}
+    files["json"].write_text(json.dumps(values, indent=1) + "\n")
     completed = sum(1 for run in runs if is_done(run.run_dir))
     files["report"].write_text(render_study_md(study, results, files, completed, len(runs), running_s, backend))
     return results, files

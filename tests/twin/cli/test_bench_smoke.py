@@ -21,10 +21,12 @@ def test_run_benchmark_reports_the_run() -> None:
     assert timing.wall_s > 0 and timing.budget_s is None
 
 
-def test_bench_names_the_machine_and_its_blas_kernel() -> None:
+def test_bench_names_the_machine_its_engine_and_blas_kernel() -> None:
+    from architecture.classifier import ENGINE
     from architecture.numeric_provenance import numpy_blas_core
     from twin.cli.bench import machine
 
     facts = machine()
     assert facts["cores"] >= 1 and facts["avx512f"] in ("yes", "no")
     assert facts["blas_core"] == numpy_blas_core()
+    assert facts["engine"] == ENGINE

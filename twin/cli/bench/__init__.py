@@ -65,8 +65,7 @@ def run_bench(config: BenchConfig) -> dict[str, Any]:
     results: dict[str, Any] = {"machine": machine()}
     print(f"machine: {results['machine']}")
     if config.mind:
-        timings = [bench_eval_one_point(), bench_train_call(), bench_train_call(numpy_loop=True),
-                   bench_train_call(kernel="compiled"), bench_containment(), bench_iteration()]
+        timings = [bench_eval_one_point(), bench_train_call(), bench_containment(), bench_iteration()]
         for timing in timings:
             print(timing)
         runs = []

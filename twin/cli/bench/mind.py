@@ -90,27 +90,16 @@ def bench_eval_one_point(n_classes: int = 40, repeats: int = 2000, seed: int = 0
                  repeats, 100, 1.0)
 
 
-def bench_train_call(n_points: int = 400, repeats: int = 25, seed: int = 0, kernel: str = "numpy",
-                     numpy_loop: bool = False) -> Timing:
-    """One full training call (``epochs`` epochs, batch 50) on ``n_points``, warm-started after 3 warm-ups.
-
-    ``kernel`` is the bank's training kernel. The numpy kernel (the default) runs compiled with its own bits
-    (:mod:`architecture.exact_kernel`) unless ``numpy_loop`` times its numpy loop instead; the budget applies to
-    the default and to the compiled kernel.
-    """
+def bench_train_call(n_points: int = 400, repeats: int = 25, seed: int = 0) -> Timing:
+    """One full training call (``epochs`` epochs, batch 50) on ``n_points``, warm-started after 3 warm-ups, with
+    the fixed-order engine (:mod:`architecture.classifier.kernel`)."""
     rng = np.random.default_rng(seed)
-    store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(training_kernel=kernel), rng,
-                                 numpy_kernel="loop" if numpy_loop else "auto")
+    store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(), rng)
     cid = store.create()
     points, labels = _box_stream(rng, n_points)
     bank = store.bank
-    if numpy_loop:
-        name = f"{kernel} kernel, numpy loop"
-    else:
-        name = f"{kernel} kernel" + (" (compiled, the same bits)" if kernel == "numpy" else "")
-    return _time(f"training call, {n_points} points, {bank.config.epochs} epochs, {name}",
-                 lambda: bank.train(cid, points, labels, rng), repeats, 3,
-                 None if numpy_loop else TRAIN_CALL_BUDGET_MS)
+    return _time(f"training call, {n_points} points, {bank.config.epochs} epochs",
+                 lambda: bank.train(cid, points, labels, rng), repeats, 3, TRAIN_CALL_BUDGET_MS)
 
 
 def bench_containment(n_points: int = 4096, repeats: int = 50, seed: int = 0) -> Timing:
