@@ -17,7 +17,7 @@ from architecture.runtime import configure_process
 
 def build_parser() -> argparse.ArgumentParser:
     """Returns the parser with one subparser per command module."""
-    from twin.cli import bag, bench, check_driver, demo, reproduce, run, serve, snapshot, stats, study
+    from twin.cli import bag, bench, check_driver, demo, reproduce, run, serve, snapshot, stats, study, verify
 
     parser = argparse.ArgumentParser(
         prog="emdb",
@@ -26,7 +26,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("-v", "--verbose", action="store_true", help="log debug messages of the emdb logger")
     subparsers = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for module in (reproduce, study, run, demo, bench, snapshot, bag, stats, check_driver, serve):
+    for module in (reproduce, study, verify, run, demo, bench, snapshot, bag, stats, check_driver, serve):
         module.register(subparsers)
     return parser
 

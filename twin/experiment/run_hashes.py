@@ -7,9 +7,12 @@ The engine's bits do not depend on the CPU, so a published run can be checked fi
 from __future__ import annotations
 
 import hashlib
+import json
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Final
+from typing import Any, Final
+
+from architecture.run_files import CONFIG_FILE
 
 #: The files of a run folder whose bytes are published (the trial and iteration records).
 HASHED_FILES: Final[tuple[str, ...]] = ("trials.csv", "iterations.csv")
@@ -30,6 +33,14 @@ def run_file_hashes(run_dir: Path) -> dict[str, str]:
     return {name: file_sha256(run_dir / name) for name in HASHED_FILES if (run_dir / name).is_file()}
 
 
-def hashes_of_runs(run_dirs: Sequence[Path]) -> dict[str, dict[str, str]]:
-    """``{run folder name: run_file_hashes}`` for every folder, sorted by name."""
-    return {run_dir.name: run_file_hashes(run_dir) for run_dir in sorted(run_dirs, key=lambda p: p.name)}
+def published_record(run_dir: Path) -> dict[str, Any]:
+    """What ``emdb verify`` needs to re-make a run and check it: its condition, seed, trial target and world
+    (from ``config.json``) and the sha256 of its :data:`HASHED_FILES`."""
+    config = json.loads((run_dir / CONFIG_FILE).read_text())
+    return {"condition": config["condition"], "seed": config["seed"], "trials": config["trials"],
+            "world": config["world"], "sha256": run_file_hashes(run_dir)}
+
+
+def hashes_of_runs(run_dirs: Sequence[Path]) -> dict[str, dict[str, Any]]:
+    """``{run folder name: published_record}`` for every folder, sorted by name."""
+    return {run_dir.name: published_record(run_dir) for run_dir in sorted(run_dirs, key=lambda p: p.name)}
