@@ -163,8 +163,12 @@ def _backward(params: np.ndarray, grad: np.ndarray, sizes: np.ndarray, offsets: 
         weights = offsets[k]
         d = act_offsets[k]
         below, below_offset = (xb, 0) if k == 0 else (act, act_offsets[k - 1])
-        gemm(below, below_offset, 1, fan_in, delta, d, fan_out, grad, weights, fan_out, fan_in, n_rows, fan_out,
-             INIT_ZERO, grad, 0, EPILOGUE_NONE, grad)
+        if fan_out == 1:  # dW as the row d^T @ below, vectorised across the fan_in outputs (the same sums)
+            gemm(delta, d, 0, 1, below, below_offset, fan_in, grad, weights, fan_in, 1, n_rows, fan_in, INIT_ZERO,
+                 grad, 0, EPILOGUE_NONE, grad)
+        else:
+            gemm(below, below_offset, 1, fan_in, delta, d, fan_out, grad, weights, fan_out, fan_in, n_rows, fan_out,
+                 INIT_ZERO, grad, 0, EPILOGUE_NONE, grad)
         bias = weights + fan_in * fan_out
         for j in range(fan_out):
             grad[bias + j] = delta[d + j]
