@@ -636,12 +636,12 @@ class ZenohDriver(DriverContextMixin):
         return found
 
     def scale_reading(self) -> ScaleReading:
-        """The latest ``scale/reading``."""
+        """The latest ``lab/scale/reading``."""
         reading: ScaleReading = self._latest_value(keys.SCALE)
         return reading
 
     def button_light(self) -> bool:
-        """The latest ``button/light``."""
+        """The latest ``lab/button/light``."""
         return bool(self._latest_value(keys.BUTTON_LIGHT).data)
 
     def say(self, text: str) -> None:

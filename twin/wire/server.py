@@ -2,13 +2,15 @@
 
 The robot side is a stock TIAGo++'s: each controller's ``FollowJointTrajectory`` action
 (``<controller>/follow_joint_trajectory/_action/{send_goal,get_result,cancel_goal}`` queryables, ``feedback`` and
-``status`` publications; :mod:`twin.wire.goals` runs the goals) and its ``joint_trajectory`` topic, and the
-publications ``joint_states``, ``clock``, each controller's ``controller_state``, ``tf``, the objects'
-``perception/detections`` (``vision_msgs/Detection3DArray``), ``scale/reading`` and ``button/light``; it answers
-``tf_static`` and ``robot_description`` queries. The simulator's own controls are ``sim/step`` (lockstep) and
-``sim/allowed_contacts`` (its contact monitor); the twin's remaining services are under ``emdb/``. Every sample and
-reply carries the state revision as its Zenoh attachment, so a client can wait for the state published before a
-reply (Zenoh does not order a reply after samples of other keys).
+``status`` publications; :mod:`twin.wire.goals` runs the goals) and its ``joint_trajectory`` topic, the speech
+action ``tts``, the publications ``joint_states``, ``clock``, each controller's ``controller_state``, ``tf`` (the
+parent -> child tree) and the objects' ``perception/detections`` (``vision_msgs/Detection3DArray``), the
+transient-local ``robot_description`` and ``tf_static`` (a publication cache, as the bridge serves them) and
+liveliness tokens. The lab beside it: ``lab/scale/reading``, ``lab/button/light``, ``lab/experimenter``. The
+simulator's own controls: ``sim/step`` (lockstep), ``sim/pause`` (realtime), ``sim/allowed_contacts`` (its
+contact monitor) and ``sim/reset``; the twin's remaining services are under ``emdb/``. Every sample and reply
+carries the state revision as its Zenoh attachment, so a client can wait for the state published before a reply
+(Zenoh does not order a reply after samples of other keys).
 
 All physics runs in the thread that calls :meth:`RobotServer.serve`; Zenoh callbacks only queue work, except an
 empty trajectory on a controller's topic (ros2_control's "stop"), which calls the driver's thread-safe ``stop`` at
