@@ -33,6 +33,7 @@ from typing import Any, Final, Literal
 
 import numpy as np
 
+from skills.config import MotionConfig
 from skills.driver import (
     AccelerationDefaults,
     Detection,
@@ -62,6 +63,7 @@ from skills.wire.urdf_limits import urdf_joint_limits
 LOG = logging.getLogger("emdb.wire")
 
 ClockChoice = Literal["auto", "lockstep", "realtime"]
+CollisionChoice = Literal["auto", "robot", "mind"]
 #: Controllers whose joints the driver moves (the twin's hands are attach/release until their fingers move).
 MOTION_CONTROLLERS: Final[tuple[str, ...]] = ("torso_controller", "head_controller", "arm_left_controller",
                                               "arm_right_controller")
@@ -86,6 +88,9 @@ class ZenohDriverConfig:
         lockstep_chunk_s: simulated time per lockstep step while a trajectory runs (``stop`` acts between them).
         check_period_s: period of the goal check after a trajectory's last point.
         acceleration: acceleration limits (the URDF has none).
+        collision_check: ``auto`` (the robot's service where it has one, else on this side), ``robot`` or ``mind``.
+        motion: the clearance and tolerance of a check on this side (``MotionConfig``).
+        mesh_dirs: folders holding ``robot_description``'s ``package://`` meshes (empty: example-robot-data's).
     """
 
     endpoint: str = DEFAULT_ENDPOINT
@@ -97,9 +102,14 @@ class ZenohDriverConfig:
     lockstep_chunk_s: float = 0.1
     check_period_s: float = 1.0 / 60.0
     acceleration: AccelerationDefaults = field(default_factory=AccelerationDefaults)
+    collision_check: CollisionChoice = "auto"
+    motion: MotionConfig = field(default_factory=MotionConfig)
+    mesh_dirs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
         endpoint_host(self.endpoint)
+        if self.collision_check not in ("auto", "robot", "mind"):
+            raise SkillsConfigError(f"zenoh.collision_check={self.collision_check!r}: expected auto, robot or mind")
         if self.clock not in ("auto", "lockstep", "realtime"):
             raise SkillsConfigError(f"zenoh.clock={self.clock!r}: expected auto, lockstep or realtime")
         for name in ("reply_timeout_s", "link_timeout_s", "lockstep_chunk_s", "check_period_s"):
@@ -132,6 +142,10 @@ class ZenohDriver(DriverContextMixin):
         self._stop = threading.Event()
         self._active: tuple[str, ...] = ()
         self._contact_monitor = False
+        self._collision_service = True
+        self._collision_model: Any = None  # skills.collision_model.CollisionModel, built on first use
+        self._fixtures: list[Any] | None = None  # the lab's furniture (scene model), asked again after a lab request
+        self._urdf = ""
         self._feedback: tuple[tuple[str, ...], FeedbackCallback] | None = None
         self._lost_reason = ""
         self._revisions: dict[str, int] = {}
@@ -181,11 +195,17 @@ class ZenohDriver(DriverContextMixin):
                 self._step(0.0)
             self._contact_monitor = self._answers(keys.SIM_ALLOWED_CONTACTS, encode(
                 message_class(m.ALLOWED_CONTACTS)(names=[]), m.ALLOWED_CONTACTS), deadline)
+            self._collision_service = self.config.collision_check == "robot" or (
+                self.config.collision_check == "auto" and self._answers(keys.COLLISION_CHECK, encode(
+                    message_class(m.COLLISION_QUERY)(names=[], positions=np.zeros(0), allowed=[]),
+                    m.COLLISION_QUERY), deadline))
             if not self._wait(lambda: keys.JOINT_STATES in self._latest, deadline - time.monotonic()):
                 raise DriverTimeout(f"the robot at {self.endpoint} sent no joint_states within {timeout_s:g} s")
             if not self._wait(lambda: keys.ROBOT_DESCRIPTION in self._latest, deadline - time.monotonic()):
                 raise DriverTimeout(f"the robot at {self.endpoint} sent no robot_description within {timeout_s:g} s")
             urdf = self._latest[keys.ROBOT_DESCRIPTION]
+            if urdf.data != self._urdf:
+                self._urdf, self._collision_model = urdf.data, None
             received = tuple(self._latest[keys.JOINT_STATES].names)
             self._names = tuple(j for c in MOTION_CONTROLLERS for j in keys.CONTROLLERS[c] if j in received)
             self._limits = urdf_joint_limits(urdf.data, self._names, self.config.acceleration)
@@ -558,19 +578,47 @@ class ZenohDriver(DriverContextMixin):
             self._halt(self._active or MOTION_CONTROLLERS)
 
     def check_collision(self, names: Sequence[str], positions: np.ndarray, allowed: Sequence[str] = ()) -> str:
-        """Asks the robot's collision checker (``emdb/check_collision``); "" when collision-free.
+        """A planning check, nothing moves; "" when collision-free.
+
+        The robot's ``emdb/check_collision`` where it offers one (the served twin); else, or with
+        ``collision_check="mind"``, on this side (:mod:`skills.collision_model`): the robot's collision shapes from
+        ``robot_description``, the lab's furniture from ``lab/experimenter``'s ``describe`` and the detected fruit,
+        with the held fruit allowed.
 
         Raises:
             DriverDisconnected: no reply.
         """
         self._require()
         wanted = self._known(names)
+        if not self._collision_service:
+            return self._check_here(wanted, np.asarray(positions, dtype=np.float64), allowed)
         request = message_class(m.COLLISION_QUERY)(names=list(wanted), positions=np.asarray(positions, dtype=float),
                                                    allowed=list(allowed))
         reply = self._query(keys.COLLISION_CHECK, encode(request, m.COLLISION_QUERY), m.STRING)
         if reply is None:
             raise DriverDisconnected(self._lost("no reply to check_collision"))
         return str(reply.data)
+
+    def _check_here(self, names: tuple[str, ...], positions: np.ndarray, allowed: Sequence[str]) -> str:
+        from skills.collision_model import CollisionModel, detected_fruit, moving_arms, urdf_object
+
+        if self._collision_model is None:
+            motion = self.config.motion
+            self._collision_model = CollisionModel(self._urdf, self.config.mesh_dirs or default_mesh_dirs(),
+                                                   motion.collision_tolerance_m, motion.clearance_m)
+        if self._fixtures is None:
+            described = json.loads(self.scene_request("describe"))
+            self._fixtures = [urdf_object(f["name"], f["urdf"], pose_matrix(f["position_m"], f["orientation_xyzw"]))
+                              for f in described.get("fixture_models", [])]
+        state = self.joint_state()
+        measured = dict(zip(state.names, state.positions, strict=True))
+        moving = moving_arms(names, positions, [measured[n] for n in names])
+        candidate = {**measured, **dict(zip(names, (float(v) for v in positions), strict=True))}
+        fruit = [detected_fruit(d) for d in self.detect() if d.kind == "fruit"]
+        held = [h for h in (self.held_object(side) for side in SIDES) if h]
+        hit: str = self._collision_model.first_collision(candidate, moving, [*self._fixtures, *fruit],
+                                                         (*allowed, *held))
+        return hit
 
     # ------------------------------------------------------------------ hands
     def _grasp(self, side: Side, object_name: str, action: str) -> Any:
@@ -678,12 +726,31 @@ class ZenohDriver(DriverContextMixin):
         """
         self._require()
         self._held = None
+        if op != "describe":
+            self._fixtures = None  # the lab may have moved its furniture (the scale moves between trials)
         key = keys.SIM_RESET if op in keys.SIM_RESET_OPS else keys.LAB_EXPERIMENTER
         request = message_class(m.SCENE_REQUEST)(op=op, text=json.dumps(args))
         reply = self._query(key, encode(request, m.SCENE_REQUEST), m.SCENE_REPLY)
         if reply is None:
             raise DriverDisconnected(self._lost(f"no reply to {key} {op}"))
         return str(reply.text)
+
+
+def default_mesh_dirs() -> tuple[str, ...]:
+    """Where ``robot_description``'s ``package://`` meshes are found by default: example-robot-data's share."""
+    from skills.kinematics import example_robot_data_root
+
+    return (str(example_robot_data_root().parent),)
+
+
+def pose_matrix(position: Sequence[float], orientation_xyzw: Sequence[float]) -> np.ndarray:
+    """The 4x4 pose of a position and a quaternion (x, y, z, w)."""
+    import pinocchio as pin
+
+    pose = np.eye(4)
+    pose[:3, :3] = pin.Quaternion(np.asarray(orientation_xyzw, dtype=np.float64)).matrix()
+    pose[:3, 3] = np.asarray(position, dtype=np.float64)
+    return pose
 
 
 def _revision(attachment: Any) -> int:

@@ -15,13 +15,11 @@ from typing import Final
 
 import numpy as np
 
+from skills.collision_model import BODY_CHECK_FROM, CHECKED_ARM_LINKS
 from skills.kinematics import SIDES, Side
 from twin.sim.bullet import pb
 from twin.sim.scene import Scene
 
-#: Arm links (by joint number) checked against fixtures and the other arm; from ``arm_X_5`` on also vs the body.
-CHECKED_ARM_LINKS: Final[tuple[int, ...]] = (3, 4, 5, 6, 7)
-BODY_CHECK_FROM: Final[int] = 5
 OBSTACLES: Final[tuple[str, ...]] = ("table", "scale", "basket_accept", "basket_reject", "button")
 #: Extra distance (m) two boxes must be apart, beyond the query's distance, before their pair is skipped.
 BOX_SAFETY_M: Final[float] = 1e-3

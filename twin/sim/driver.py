@@ -23,6 +23,7 @@ from typing import Any, Final
 
 import numpy as np
 
+from skills.collision_model import moving_arms
 from skills.driver import (
     BASE_FRAME,
     Array,
@@ -42,7 +43,7 @@ from skills.driver import (
 )
 from skills.errors import DriverDisconnected, LimitViolation
 from skills.hand import grasp_distance_m, held_centre_m
-from skills.kinematics import SIDES, TORSO_JOINT, RobotKinematics, Side, chain_joint_names
+from skills.kinematics import SIDES, RobotKinematics, Side, chain_joint_names
 from skills.trajectory import interpolate
 from twin.sim.bullet import pb
 from twin.sim.collision import first_collision
@@ -58,8 +59,6 @@ BUTTON_SPRING_FORCE_N: Final[float] = 3.0
 BUTTON_PRESSED_BELOW_M: Final[float] = -0.005
 LIGHT_ON_RGBA: Final[tuple[float, ...]] = (1.0, 0.85, 0.1, 1.0)
 LIGHT_OFF_RGBA: Final[tuple[float, ...]] = (0.25, 0.25, 0.25, 1.0)
-#: A joint that changes less than this (m or rad) in a collision check does not move its arm.
-MOVED_BY: Final[float] = 1e-4
 
 
 def _hand_link(side: Side) -> str:
@@ -468,10 +467,7 @@ class PyBulletDriver(DriverContextMixin):
         self._require()
         indices = self._indices(names)
         saved = pb.getJointStates(self._robot, indices, physicsClientId=self._client)
-        changed = {n for n, state, value in zip(names, saved, positions, strict=True)
-                   if abs(float(value) - state[0]) > MOVED_BY}
-        moving = SIDES if TORSO_JOINT in changed else tuple(
-            side for side in SIDES if any(n.startswith(f"arm_{side}_") for n in changed))  # the torso moves both
+        moving = moving_arms(names, positions, [state[0] for state in saved])
         for index, value in zip(indices, positions, strict=True):
             pb.resetJointState(self._robot, index, float(value), physicsClientId=self._client)
         try:

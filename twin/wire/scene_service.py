@@ -19,7 +19,7 @@ from twin.sim.bullet import pb
 from twin.sim.conformance import SimOperator
 from twin.sim.embodied import EmbodiedWorld
 from twin.sim.reset import Arrangement, FruitPlacement
-from twin.sim.scene import FruitSpec, remove_fruits
+from twin.sim.scene import FruitSpec, fixture_urdf_texts, remove_fruits
 
 
 def placement_to_json(placement: FruitPlacement) -> dict[str, Any]:
@@ -99,12 +99,19 @@ class SceneService:
         return ""
 
     def describe(self) -> dict[str, Any]:
-        """The scene's fruits (specs, in creation order) and fixture geometry."""
+        """The scene's fruits (specs, in creation order) and fixture geometry: where the fixtures stand and, as the
+        lab's scene model for a collision check on the mind's side, each fixture's URDF and pose."""
         scene = self.world.scene
+        texts = fixture_urdf_texts(scene.layout)
+        models = []
+        for name, body in scene.fixtures.items():
+            position, orientation = pb.getBasePositionAndOrientation(body, physicsClientId=scene.client)
+            models.append({"name": name, "urdf": texts[name], "position_m": list(position),
+                           "orientation_xyzw": list(orientation)})
         return {"fruits": [{"name": name, "shape": spec.shape, "size_m": spec.size_m, "mass_kg": spec.mass_kg}
                            for name, (_, spec) in scene.fruits.items()],
                 "fixture_xy_m": {k: list(v) for k, v in scene.fixture_xy_m.items()},
-                "table_top_z_m": scene.table_top_z_m}
+                "table_top_z_m": scene.table_top_z_m, "fixture_models": models}
 
     def _remove(self, names: list[str] | None) -> None:
         if names is not None and (not isinstance(names, list) or not all(isinstance(n, str) for n in names)):

@@ -187,3 +187,25 @@ def test_realtime_server_paces_the_physics_and_the_driver_follows_joint_states(t
     finally:
         driver.close()
         server.stop()
+
+
+def test_a_collision_check_on_the_minds_side_agrees_with_the_robots(driver: ZenohDriver, served: Served) -> None:
+    """Without the robot's service (a stock TIAGo++): robot_description, the lab's furniture and the detections."""
+    mind = ZenohDriver(ZenohDriverConfig(endpoint=served.endpoint, reply_timeout_s=5.0, collision_check="mind"))
+    mind.connect(timeout_s=20.0)
+    try:
+        operator = WireSceneOperator(driver)
+        operator.remove_objects()
+        operator.place_fruit(FruitRequest(size_m=0.07), (0.6, 0.25, 0.785))
+        names = ("arm_left_1_joint", "arm_left_2_joint", "arm_left_3_joint", "arm_left_4_joint")
+        limits = driver.joint_limits(names)
+        generator = np.random.default_rng(5)
+        verdicts = []
+        for _ in range(40):
+            q = generator.uniform(limits.lower, limits.upper)
+            verdicts.append((driver.check_collision(names, q) != "", mind.check_collision(names, q) != ""))
+        assert any(a for a, _ in verdicts) and not all(a for a, _ in verdicts)
+        assert sum(a == b for a, b in verdicts) >= 38, verdicts
+        operator.remove_objects()
+    finally:
+        mind.close()
