@@ -64,3 +64,10 @@ def test_resume_with_more_trials_extends_the_run(tmp_path: Path) -> None:
     assert (run_dir / "trials.csv").read_bytes() == (straight / "trials.csv").read_bytes()
     fewer = _emdb("run", "--resume", str(run_dir), "--trials", "2")
     _one_line_error(fewer, "run.trials=2", ">= 6")
+
+
+def test_robot_credentials_that_cannot_be_read(tmp_path: Path) -> None:
+    missing = tmp_path / "robot.txt"
+    _one_line_error(_emdb("run", "--trials", "1", "--out", str(tmp_path / "run"), "--robot",
+                          "zenoh:tcp/127.0.0.1:7999", "--robot-credentials", str(missing)),
+                    "credentials file", str(missing))
