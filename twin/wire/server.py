@@ -322,6 +322,11 @@ class RobotServer:
                 self._count("malformed" if isinstance(error, MalformedMessage) else "rejected",
                             f"{keys.trajectory_key(controller)}: {error}")
                 return
+            try:
+                self._check_movable(names)
+            except GoalRejected as error:
+                self._count("rejected", f"{keys.trajectory_key(controller)}: {error}")
+                return
             goal = ControllerGoal(names, points, convert.seconds(msg.header.stamp), np.full(len(names), np.inf),
                                   np.full(len(names), np.inf), 0.0)
             self._work.put(("trajectory", ((controller, goal), None)))
@@ -338,6 +343,7 @@ class RobotServer:
                 uuid, request = a.parse_goal(payload, keys.CONTROLLERS[controller])
                 if self.book.get(uuid) is not None:
                     raise GoalRejected(f"goal_id {uuid.hex()} was used before")
+                self._check_movable(request.names)
             except MalformedMessage as error:
                 self._count("malformed", f"{keys.action_key(controller, part)}: {error}")
                 self._reply_error(query, str(error))
@@ -361,6 +367,12 @@ class RobotServer:
                             a.get_result_response(found.status, found.error_code, found.error_string))
         elif part == "cancel_goal":
             self._on_cancel(controller, decode(payload, m.CANCEL_REQUEST), query)
+
+    def _check_movable(self, names: tuple[str, ...]) -> None:
+        """Rejects joints the twin cannot move (its Hey5 fingers are fixed until issue 28 makes them move)."""
+        fixed = [n for n in names if n not in self.driver.joint_names]
+        if fixed:
+            raise GoalRejected(f"joints {fixed} do not move in the twin (the Hey5 fingers are fixed)")
 
     def _accept(self, uuid: bytes | None, what: tuple[str, ControllerGoal], query: Any) -> None:
         controller, request = what
@@ -457,6 +469,11 @@ class RobotServer:
             self._restart = False
             try:
                 result = self.driver.execute(trajectory, allowed, feedback=self._feedback)
+            except (SkillsError, TwinError, ValueError) as error:  # no goal may stay executing forever
+                for goal in group:
+                    self._end(goal, a.STATUS_ABORTED, a.INVALID_GOAL, f"the twin cannot run the goal: {error}")
+                self._count("refused", f"execute: {error}")
+                break
             finally:
                 self._running = None
             if self._restart:

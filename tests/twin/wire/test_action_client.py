@@ -218,6 +218,9 @@ def test_a_new_goal_preempts_and_cancel_goal_cancels(client: Client) -> None:
 def test_bad_goals_are_rejected_and_a_path_violation_aborts(client: Client) -> None:
     assert not client.send(TORSO, uuidlib.uuid4().bytes, ["arm_left_1_joint"], [(1.0, [0.0])])
     assert not client.send(TORSO, uuidlib.uuid4().bytes, ["torso_lift_joint"], [(1.0, [])])
+    # The twin's Hey5 fingers are fixed (issue 28): their controller refuses goals rather than fail later.
+    assert not client.send("hand_left_controller/follow_joint_trajectory/_action", uuidlib.uuid4().bytes,
+                           ["hand_left_thumb_joint"], [(1.0, [0.5])])
     joint = "arm_left_4_joint"
     start = client.position(joint)
     goal_id = uuidlib.uuid4().bytes
