@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from skills.driver import Detection
 from skills.hand import is_sphere
-from skills.kinematics import SIDES, TORSO_JOINT, Side
+from skills.kinematics import SIDES, TORSO_JOINT, Side, example_robot_data_root
 
 #: Arm links (by joint number) checked against obstacles and the other arm; from ``BODY_CHECK_FROM`` on also vs
 #: the body (the twin's rule).
@@ -205,3 +205,16 @@ class CollisionModel:
                 if self._closer_than(left, right, -self.tolerance_m):
                     return f"the arms hit each other (arm_left link {left_number}, arm_right link {right_number})"
         return ""
+
+
+def default_mesh_dirs() -> tuple[str, ...]:
+    """Where ``robot_description``'s ``package://`` meshes are found by default: example-robot-data's share."""
+    return (str(example_robot_data_root().parent),)
+
+
+def pose_matrix(position: Sequence[float], orientation_xyzw: Sequence[float]) -> np.ndarray:
+    """The 4x4 pose of a position and a quaternion (x, y, z, w)."""
+    pose = np.eye(4)
+    pose[:3, :3] = pin.Quaternion(np.asarray(orientation_xyzw, dtype=np.float64)).matrix()
+    pose[:3, 3] = np.asarray(position, dtype=np.float64)
+    return pose

@@ -600,7 +600,14 @@ class ZenohDriver(DriverContextMixin):
         return str(reply.data)
 
     def _check_here(self, names: tuple[str, ...], positions: np.ndarray, allowed: Sequence[str]) -> str:
-        from skills.collision_model import CollisionModel, detected_fruit, moving_arms, urdf_object
+        from skills.collision_model import (
+            CollisionModel,
+            default_mesh_dirs,
+            detected_fruit,
+            moving_arms,
+            pose_matrix,
+            urdf_object,
+        )
 
         if self._collision_model is None:
             motion = self.config.motion
@@ -734,23 +741,6 @@ class ZenohDriver(DriverContextMixin):
         if reply is None:
             raise DriverDisconnected(self._lost(f"no reply to {key} {op}"))
         return str(reply.text)
-
-
-def default_mesh_dirs() -> tuple[str, ...]:
-    """Where ``robot_description``'s ``package://`` meshes are found by default: example-robot-data's share."""
-    from skills.kinematics import example_robot_data_root
-
-    return (str(example_robot_data_root().parent),)
-
-
-def pose_matrix(position: Sequence[float], orientation_xyzw: Sequence[float]) -> np.ndarray:
-    """The 4x4 pose of a position and a quaternion (x, y, z, w)."""
-    import pinocchio as pin
-
-    pose = np.eye(4)
-    pose[:3, :3] = pin.Quaternion(np.asarray(orientation_xyzw, dtype=np.float64)).matrix()
-    pose[:3, 3] = np.asarray(position, dtype=np.float64)
-    return pose
 
 
 def _revision(attachment: Any) -> int:

@@ -6,9 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from skills.collision_model import CollisionModel, detected_fruit, urdf_object
+from skills.collision_model import CollisionModel, default_mesh_dirs, detected_fruit, pose_matrix, urdf_object
 from skills.kinematics import chain_joint_names
-from skills.zenoh_driver import default_mesh_dirs, pose_matrix
 from twin.sim.bullet import pb
 from twin.sim.config import TwinConfig
 from twin.sim.embodied import EmbodiedWorld
