@@ -50,7 +50,7 @@ from skills.driver import (
     known_joints,
 )
 from skills.errors import DriverDisconnected, DriverTimeout, LimitViolation, SkillsConfigError, UnknownName
-from skills.kinematics import SIDES, Side
+from skills.kinematics import SIDES, TORSO_JOINT, Side
 from skills.operator import DriverUnderTest, FruitRequest
 from skills.wire import convert, keys
 from skills.wire import messages as m
@@ -166,6 +166,11 @@ class ZenohDriver(DriverContextMixin):
         return self._lockstep
 
     @property
+    def collision_on_robot(self) -> bool:
+        """True when collision checks go to the robot's service; False: on this side (``skills.collision_model``)."""
+        return self._collision_service
+
+    @property
     def is_connected(self) -> bool:
         """True between a successful ``connect`` and ``close`` or a lost link."""
         return self._session is not None
@@ -195,14 +200,11 @@ class ZenohDriver(DriverContextMixin):
                 self._step(0.0)
             self._contact_monitor = self._answers(keys.SIM_ALLOWED_CONTACTS, encode(
                 message_class(m.ALLOWED_CONTACTS)(names=[]), m.ALLOWED_CONTACTS), deadline)
-            self._collision_service = self.config.collision_check == "robot" or (
-                self.config.collision_check == "auto" and self._answers(keys.COLLISION_CHECK, encode(
-                    message_class(m.COLLISION_QUERY)(names=[], positions=np.zeros(0), allowed=[]),
-                    m.COLLISION_QUERY), deadline))
             if not self._wait(lambda: keys.JOINT_STATES in self._latest, deadline - time.monotonic()):
                 raise DriverTimeout(f"the robot at {self.endpoint} sent no joint_states within {timeout_s:g} s")
             if not self._wait(lambda: keys.ROBOT_DESCRIPTION in self._latest, deadline - time.monotonic()):
                 raise DriverTimeout(f"the robot at {self.endpoint} sent no robot_description within {timeout_s:g} s")
+            self._collision_service = self._probe_collision_service(deadline)
             urdf = self._latest[keys.ROBOT_DESCRIPTION]
             if urdf.data != self._urdf:
                 self._urdf, self._collision_model = urdf.data, None
@@ -220,6 +222,17 @@ class ZenohDriver(DriverContextMixin):
             return self.config.clock == "lockstep"
         return self._answers(keys.SIM_STEP, encode(message_class(m.STEP_REQUEST)(duration_s=0.0), m.STEP_REQUEST),
                              deadline)
+
+    def _probe_collision_service(self, deadline: float) -> bool:
+        """True when the robot checks collisions itself (``emdb/check_collision`` answers a check of the torso
+        where it is); asked once ``joint_states`` flow."""
+        if self.config.collision_check != "auto":
+            return self.config.collision_check == "robot"
+        state: JointState = self._latest[keys.JOINT_STATES]
+        torso = [i for i, n in enumerate(state.names) if n == TORSO_JOINT]
+        request = message_class(m.COLLISION_QUERY)(
+            names=[TORSO_JOINT] if torso else [], positions=state.positions[torso].astype(np.float64), allowed=[])
+        return self._answers(keys.COLLISION_CHECK, encode(request, m.COLLISION_QUERY), deadline)
 
     def _answers(self, key: str, request: bytes, deadline: float) -> bool:
         """True when something answers ``key`` (asked until ``joint_states`` flow, so the peer has declared all)."""

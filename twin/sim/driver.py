@@ -466,7 +466,7 @@ class PyBulletDriver(DriverContextMixin):
         body and each other, and restores the joints."""
         self._require()
         indices = self._indices(names)
-        saved = pb.getJointStates(self._robot, indices, physicsClientId=self._client)
+        saved = pb.getJointStates(self._robot, indices, physicsClientId=self._client) if indices else []
         moving = moving_arms(names, positions, [state[0] for state in saved])
         for index, value in zip(indices, positions, strict=True):
             pb.resetJointState(self._robot, index, float(value), physicsClientId=self._client)

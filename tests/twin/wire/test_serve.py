@@ -47,6 +47,7 @@ def _move(driver: ZenohDriver, delta: float, duration_s: float = 0.8) -> JointTr
 
 def test_connect_reads_joints_limits_and_lockstep_clock(driver: ZenohDriver) -> None:
     assert driver.lockstep
+    assert driver.collision_on_robot  # the served twin answers the probe, so a run asks it (the in-process check)
     assert "torso_lift_joint" in driver.joint_names and "arm_right_7_joint" in driver.joint_names
     limits = driver.joint_limits(["torso_lift_joint"])
     assert limits.lower[0] == pytest.approx(0.0) and limits.upper[0] > 0.3
@@ -193,6 +194,7 @@ def test_a_collision_check_on_the_minds_side_agrees_with_the_robots(driver: Zeno
     """Without the robot's service (a stock TIAGo++): robot_description, the lab's furniture and the detections."""
     mind = ZenohDriver(ZenohDriverConfig(endpoint=served.endpoint, reply_timeout_s=5.0, collision_check="mind"))
     mind.connect(timeout_s=20.0)
+    assert not mind.collision_on_robot
     try:
         operator = WireSceneOperator(driver)
         operator.remove_objects()
