@@ -1,7 +1,7 @@
 """The perceptual classifier as a torch module: the model's definition and the format of the bank's ``.pt`` export.
 
-The numpy bank (:mod:`architecture.classifier`) trains and evaluates the classifiers; this module is what the
-exported weights load into and what the tests check the numpy kernel against (torch autograd + Adam). It is the
+The bank (:mod:`architecture.classifier`) trains and evaluates the classifiers with its own engine; this module is
+what the exported weights load into and what the tests check the engine against (torch autograd + Adam). It is the
 one module of the package that imports torch at import time.
 """
 

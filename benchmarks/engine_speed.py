@@ -48,10 +48,10 @@ def _load_old(tree: Path, scratch: Path) -> Any:
     return importlib.import_module("old_architecture.classifier")
 
 
-def _window(seed: int) -> tuple[np.ndarray, np.ndarray]:
+def _window(seed: int, n_points: int) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng(seed)
-    x = rng.uniform(size=(400, 10))
-    y = np.all((x[:, :3] > 0.3) & (x[:, :3] < 0.7), axis=1) | (rng.uniform(size=400) < 0.2)
+    x = rng.uniform(size=(n_points, 10))
+    y = np.all((x[:, :3] > 0.3) & (x[:, :3] < 0.7), axis=1) | (rng.uniform(size=n_points) < 0.2)
     return x, y
 
 
@@ -68,6 +68,7 @@ def main() -> None:
     parser.add_argument("--rounds", type=int, default=7)
     parser.add_argument("--calls", type=int, default=5, help="training calls per engine per round")
     parser.add_argument("--peak-gflops", type=float, default=0.0)
+    parser.add_argument("--points", type=int, default=400, help="window size of the training call")
     args = parser.parse_args()
     from architecture.classifier import ClassifierBank
 
@@ -75,7 +76,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as scratch:
         if args.old_tree:
             engines["earlier default (OpenBLAS bits)"] = _load_old(Path(args.old_tree), Path(scratch)).ClassifierBank
-        x, y = _window(0)
+        x, y = _window(0, args.points)
         banks = {}
         for name, bank_class in engines.items():
             rng = np.random.default_rng(1)
@@ -92,11 +93,12 @@ def main() -> None:
                     bank.train(slot, x, y, rng)
                 times[name].append((time.process_time() - started) / args.calls * 1e3)
     peak = args.peak_gflops or _peak_gflops()
-    print(f"training call: 400 points x 50 epochs, {CALL_GFLOP:.3f} GFLOP; CPU time per call, median of "
+    gflop = CALL_GFLOP * args.points / 400
+    print(f"training call: {args.points} points x 50 epochs, {gflop:.3f} GFLOP; CPU time per call, median of "
           f"{args.rounds} rounds of {args.calls} calls (engines alternating)")
     for name, values in times.items():
         median = statistics.median(values)
-        rate = CALL_GFLOP / (median / 1e3)
+        rate = gflop / (median / 1e3)
         print(f"  {name:34s} {median:7.2f} ms  (min {min(values):.2f}, max {max(values):.2f})  {rate:6.1f} GFLOP/s"
               f"  {100 * rate / peak:5.1f} % of {peak:.1f} GFLOP/s peak")
 

@@ -148,7 +148,7 @@ def boxes() -> tuple[PerceptualClassStore, dict[str, int]]:
 
     Whether every positive point of "small" clears 0.9 in "big" depends on the training trajectory: of the seeds
     1, 3, 5, 11, 13 it holds for 11 with either kernel and fails for 1, 3, 5 with either (1-3 points of about
-    360 below 0.9). The seeds are 11 and 12 since the compiled kernel (7 and 8 before, with the numpy kernel).
+    360 below 0.9). The seeds were chosen under the earlier engines (11 and 12; 7 and 8 before that).
     """
     store = PerceptualClassStore(ClassifierConfig(), PerceptualClassConfig(), np.random.default_rng(11))
     rng = np.random.default_rng(12)

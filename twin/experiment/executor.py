@@ -7,7 +7,7 @@ same files (the runs are deterministic given their seed).
 
 * ``local``: at most ``jobs`` ``spawn`` worker processes, each calling
   :func:`architecture.runtime.configure_process` once and then running one run at a time, as many as it is
-  sent (a process start with its imports and the compiled kernel's cache load costs about 2.3 s, paid once
+  sent (a process start with its imports and the engine's numba cache load costs about 2.3 s, paid once
   per worker instead of once per run). A run does not depend on what ran before it in the process (the runner
   builds everything from the seed; checked: the same files as one process per run). A worker that dies
   without finishing (killed, out of memory) loses only its current run, which is started again in a new worker

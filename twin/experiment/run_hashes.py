@@ -36,9 +36,10 @@ def run_file_hashes(run_dir: Path) -> dict[str, str]:
 def published_record(run_dir: Path) -> dict[str, Any]:
     """What ``emdb verify`` needs to re-make a run and check it: its condition, seed, trial target and world
     (from ``config.json``) and the sha256 of its :data:`HASHED_FILES`."""
-    config = json.loads((run_dir / CONFIG_FILE).read_text())
-    return {"condition": config["condition"], "seed": config["seed"], "trials": config["trials"],
-            "world": config["world"], "sha256": run_file_hashes(run_dir)}
+    path = run_dir / CONFIG_FILE
+    config: dict[str, Any] = json.loads(path.read_text()) if path.is_file() else {}
+    return {"condition": config.get("condition"), "seed": config.get("seed"), "trials": config.get("trials"),
+            "world": config.get("world", "discrete"), "sha256": run_file_hashes(run_dir)}
 
 
 def hashes_of_runs(run_dirs: Sequence[Path]) -> dict[str, dict[str, Any]]:
