@@ -1,4 +1,4 @@
-"""A human-readable summary of a bag: segments, topics, counts, duration and the run's metadata."""
+"""A human-readable summary of a bag: files, topics, counts, duration and the run's metadata."""
 
 from __future__ import annotations
 
@@ -20,10 +20,10 @@ def describe_bag(info: BagInfo) -> str:
              else "simulated time of the physics twin")
     lines = [
         f"bag:       {info.path}",
-        f"segments:  {len(info.segments)} closed ({info.segments[0].path.name} .. {info.segments[-1].path.name})",
+        f"files:     {len(info.segments)} closed ({info.segments[0].path.name} .. {info.segments[-1].path.name})",
     ]
     if info.incomplete:
-        lines.append(f"           {len(info.incomplete)} never closed, not read: "
+        lines.append(f"           {len(info.incomplete)} never closed (a killed process's open file), not read: "
                      + ", ".join(p.name for p in info.incomplete))
     lines += [
         f"storage:   {', '.join(storages)}, {_size_bytes(info) / 1e6:.3f} MB",

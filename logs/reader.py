@@ -1,10 +1,12 @@
-"""Reading e-MDB bags: every closed segment of a bag folder, its topics, counts, duration and run metadata.
+"""Reading e-MDB bags: every closed file of a bag, its topics, counts, duration and run metadata.
 
-A bag folder is either a segmented bag written by :class:`logs.recorder.BagRecorder` (``segment_NNNN/`` folders) or a
-single rosbag2 folder (one segment on its own). The run metadata comes from ``metadata.yaml`` ``custom_data`` or, when a
-conversion dropped that, from the MCAP ``emdb.run`` Metadata record or the ``/emdb/run_metadata`` topic. A segment
-folder without ``metadata.yaml`` was still open when its process died; it is listed in :attr:`BagInfo.incomplete` and
-not read. Everything else that is wrong (a missing path, a truncated or corrupt storage file, a foreign bag without
+A bag is a split rosbag2 bag written by :class:`logs.recorder.BagRecorder` (``<bag>/metadata.yaml`` listing
+``<name>_0.mcap``, ``<name>_1.mcap``, ..., see :mod:`logs.bagfolder`), any single rosbag2 folder, one storage file of
+either (read alone), or the older layout of ``segment_NNNN/`` folders, each a complete bag. The run metadata comes from
+the MCAP ``emdb.run`` Metadata record of each file, ``metadata.yaml`` ``custom_data`` or, when a conversion dropped
+both, the ``/emdb/run_metadata`` topic. A storage file not listed in ``metadata.yaml`` and a staging folder without
+``metadata.yaml`` were still open when their process died; they are listed in :attr:`BagInfo.incomplete` and not
+read. Everything else that is wrong (a missing path, a truncated or corrupt storage file, a foreign bag without
 e-MDB metadata, counts that disagree with the metadata) raises :class:`BagError` naming the file and the problem.
 """
 
@@ -17,9 +19,8 @@ from pathlib import Path
 from typing import Any
 
 from rosbags.highlevel import AnyReader
-from ruamel.yaml import YAML
-from ruamel.yaml.error import YAMLError
 
+from logs.bagfolder import METADATA_FILE, STORAGE_SUFFIXES, read_info
 from logs.bagmeta import BagError, RunMetadata
 from logs.mcap_metadata import read_metadata
 from logs.recorder import MCAP_METADATA_NAME, SEGMENT_PREFIX
@@ -41,10 +42,10 @@ class TopicInfo:
 
 @dataclass(frozen=True)
 class SegmentInfo:
-    """One closed segment (a complete rosbag2 folder).
+    """One closed file of a bag (or one complete rosbag2 folder of the older segmented layout).
 
     Attributes:
-        path: the segment folder.
+        path: the storage file (or the folder).
         storage: files it stores its messages in.
         metadata: the run metadata of its ``metadata.yaml``.
         topics: its topics by name.
@@ -64,7 +65,7 @@ class SegmentInfo:
 
 @dataclass(frozen=True)
 class BagInfo:
-    """A bag folder: its closed segments in order and the folders left incomplete by a killed process."""
+    """A bag: its closed files (``segments``) in order and the files left open by a killed process."""
 
     path: Path
     segments: tuple[SegmentInfo, ...]
@@ -116,20 +117,65 @@ class BagMessage:
     segment: int
 
 
-def _segment_folders(path: Path) -> tuple[list[Path], list[Path]]:
+@dataclass(frozen=True)
+class _Unit:
+    """One readable part of a bag: a storage file of a split bag, or a complete rosbag2 folder (older layout).
+
+    Attributes:
+        path: the storage file, or the folder.
+        expected_count: the messages the bag's ``metadata.yaml`` lists for the file (None: not listed).
+        custom_data: the bag's ``custom_data`` (None when it has none or the unit is a folder).
+    """
+
+    path: Path
+    expected_count: int | None = None
+    custom_data: dict[str, str] | None = None
+
+
+def _listed_files(folder: Path) -> tuple[list[_Unit], list[Path]]:
+    """The files ``folder/metadata.yaml`` lists, and the storage files and staging folders it does not (left by a
+    process killed while they were open)."""
+    info = read_info(folder)
+    custom = info.get("custom_data")
+    if custom is not None and not isinstance(custom, dict):
+        raise BagError(f"{folder / METADATA_FILE}: custom_data is not a map")
+    try:
+        names = [str(name) for name in info["relative_file_paths"]]
+        counts = {str(entry["path"]): int(entry["message_count"]) for entry in info.get("files") or []}
+    except (KeyError, TypeError, ValueError) as err:
+        raise BagError(f"{folder / METADATA_FILE}: malformed file list: {type(err).__name__}: {err}") from err
+    units = [_Unit(folder / Path(name).name, counts.get(name), custom) for name in names]
+    listed = {unit.path.name for unit in units}
+    unlisted = sorted(p for p in folder.iterdir() if (p.suffix in STORAGE_SUFFIXES and p.name not in listed)
+                      or (p.is_dir() and not (p / METADATA_FILE).exists()))
+    return units, unlisted
+
+
+def _units(path: Path) -> tuple[list[_Unit], list[Path]]:
+    """Returns the readable parts of the bag at ``path`` (a bag folder or one of its storage files) and the parts
+    never closed."""
     if not path.exists():
         raise BagError(f"{path}: no such bag folder")
-    if not path.is_dir():
-        raise BagError(f"{path}: not a bag folder (expected a folder holding metadata.yaml or segment_NNNN/)")
-    if (path / "metadata.yaml").exists():
-        return [path], []
+    if path.is_file():
+        if path.suffix not in STORAGE_SUFFIXES:
+            raise BagError(f"{path}: not a bag folder nor a storage file (expected a folder holding metadata.yaml, "
+                           f"or a {' or '.join(sorted(STORAGE_SUFFIXES))} file)")
+        if (path.parent / METADATA_FILE).exists():
+            units, _ = _listed_files(path.parent)
+            for unit in units:
+                if unit.path == path:
+                    return [unit], []
+        return [_Unit(path)], []
+    if (path / METADATA_FILE).exists():
+        return _listed_files(path)
     folders = sorted(p for p in path.iterdir() if p.is_dir() and p.name.startswith(SEGMENT_PREFIX))
-    complete = [p for p in folders if (p / "metadata.yaml").exists()]
-    incomplete = [p for p in folders if not (p / "metadata.yaml").exists()]
+    complete = [_Unit(p) for p in folders if (p / METADATA_FILE).exists()]
+    incomplete = [p for p in folders if not (p / METADATA_FILE).exists()]
     if not complete:
-        detail = (f"its segments {', '.join(p.name for p in incomplete)} were never closed" if incomplete
-                  else "it holds neither metadata.yaml nor segment_NNNN/ folders")
-        raise BagError(f"{path}: no readable bag segment: {detail}")
+        staging = sorted(p for p in path.iterdir() if p.is_dir())
+        detail = (f"its files {', '.join(p.name for p in incomplete or staging)} were never closed"
+                  if incomplete or staging else "it holds neither metadata.yaml nor segment_NNNN/ folders")
+        raise BagError(f"{path}: no readable bag file: {detail}")
     return complete, incomplete
 
 
@@ -148,7 +194,7 @@ def _check_sqlite_size(path: Path) -> None:
 
 
 def _open_reader(folder: Path) -> AnyReader:
-    for db3 in folder.glob("*.db3"):
+    for db3 in ([folder] if folder.suffix == ".db3" else folder.glob("*.db3")):
         _check_sqlite_size(db3)
     reader = AnyReader([folder])
     try:
@@ -158,22 +204,15 @@ def _open_reader(folder: Path) -> AnyReader:
     return reader
 
 
-def _storage_name(folder: Path) -> Path:
-    files = sorted(p for p in folder.iterdir() if p.suffix in {".mcap", ".db3"}) if folder.is_dir() else []
-    return files[0] if len(files) == 1 else folder
+def _storage_files(unit: Path) -> tuple[Path, ...]:
+    if not unit.is_dir():
+        return (unit,)
+    return tuple(sorted(p for p in unit.iterdir() if p.suffix in STORAGE_SUFFIXES))
 
 
-def _custom_data(folder: Path) -> dict[str, str] | None:
-    """Returns ``rosbag2_bagfile_information.custom_data`` of a segment's ``metadata.yaml``."""
-    path = folder / "metadata.yaml"
-    try:
-        document = YAML(typ="safe").load(path.read_text(encoding="utf-8"))
-        data = document["rosbag2_bagfile_information"].get("custom_data")
-    except (OSError, YAMLError, KeyError, TypeError, AttributeError) as err:
-        raise BagError(f"{path}: not a rosbag2 metadata file: {type(err).__name__}: {err}") from err
-    if data is not None and not isinstance(data, dict):
-        raise BagError(f"{path}: custom_data is not a map")
-    return data
+def _storage_name(unit: Path) -> Path:
+    files = _storage_files(unit)
+    return files[0] if len(files) == 1 else unit
 
 
 def _mcap_metadata(path: Path) -> dict[str, str] | None:
@@ -204,50 +243,66 @@ def _topic_metadata(reader: AnyReader, folder: Path, foreign: bool) -> RunMetada
     return RunMetadata.from_custom_data(None, folder)
 
 
-def read_segment_info(folder: Path, foreign: bool = False) -> SegmentInfo:
-    """Returns what the ``metadata.yaml`` and storage summary of one closed segment say.
-
-    Args:
-        folder: the segment folder.
-        foreign: accept a bag without e-MDB run metadata (it gets a placeholder of world ``foreign``).
+def _unit_info(unit: _Unit, foreign: bool) -> SegmentInfo:
+    """Returns what the storage summary (and the bag's metadata) say of one readable part of a bag.
 
     Raises:
-        BagError: the storage cannot be opened (missing, truncated, corrupt) or the bag is not an e-MDB bag (and
-            ``foreign`` is False).
+        BagError: the storage cannot be opened (missing, truncated, corrupt), holds fewer messages than the bag's
+            ``metadata.yaml`` lists for it, or the bag is not an e-MDB bag (and ``foreign`` is False).
     """
-    custom = _custom_data(folder)
-    reader = _open_reader(folder)
+    path = unit.path
+    if not path.exists():
+        raise BagError(f"{path}: listed in {path.parent / METADATA_FILE} but missing")
+    custom = read_info(path).get("custom_data") if path.is_dir() else None
+    reader = _open_reader(path)
     try:
-        if not custom or "emdb.format" not in custom:
-            custom = next((found for mcap in sorted(folder.glob("*.mcap"))
-                           if (found := _mcap_metadata(mcap)) is not None), None)
-        metadata = (RunMetadata.from_custom_data(custom, folder) if custom and "emdb.format" in custom
-                    else _topic_metadata(reader, folder, foreign))
+        record = next((found for mcap in _storage_files(path) if mcap.suffix == ".mcap"
+                       if (found := _mcap_metadata(mcap)) is not None), None)
+        custom = next((c for c in (record, custom, unit.custom_data) if c and "emdb.format" in c), None)
+        metadata = (RunMetadata.from_custom_data(custom, path) if custom is not None
+                    else _topic_metadata(reader, path, foreign))
         topic_infos = {name: TopicInfo(name, info.msgtype or "", info.msgcount)
                        for name, info in reader.topics.items()}
         count = reader.message_count
         start_ns = reader.start_time if count else 0
         end_ns = reader.end_time - 1 if count else 0
-        storage = tuple(sorted(p for p in folder.iterdir() if p.suffix in {".mcap", ".db3"}))
     finally:
         reader.close()
-    return SegmentInfo(folder, storage, metadata, topic_infos, count, start_ns, end_ns)
+    if unit.expected_count is not None and count != unit.expected_count:
+        raise BagError(f"{path}: truncated: holds {count} messages, {path.parent / METADATA_FILE} lists "
+                       f"{unit.expected_count}")
+    return SegmentInfo(path, _storage_files(path), metadata, topic_infos, count, start_ns, end_ns)
+
+
+def read_segment_info(path: Path, foreign: bool = False) -> SegmentInfo:
+    """Returns what the storage summary of one storage file (or one complete rosbag2 folder) says.
+
+    Args:
+        path: the storage file or folder.
+        foreign: accept a bag without e-MDB run metadata (it gets a placeholder of world ``foreign``).
+
+    Raises:
+        BagError: as :func:`open_bag`.
+    """
+    units, _ = _units(path)
+    return _unit_info(units[0], foreign)
 
 
 def open_bag(path: Path | str, foreign: bool = False) -> BagInfo:
-    """Returns the segments, topics, counts and metadata of the bag at ``path`` (reads no message bodies, except
-    the ``/emdb/run_metadata`` message when ``custom_data`` lacks the run metadata).
+    """Returns the files, topics, counts and metadata of the bag at ``path`` (reads no message bodies, except
+    the ``/emdb/run_metadata`` message when neither ``custom_data`` nor the MCAP record holds the run metadata).
 
     Args:
-        path: the bag folder.
+        path: the bag folder, or one storage file of it (then only that file is read).
         foreign: also accept bags this package did not write (placeholder metadata of world ``foreign``).
 
     Raises:
-        BagError: no such folder, no closed segment, or a segment is unreadable (or foreign, unless ``foreign``).
+        BagError: no such path, no closed file, or a file is unreadable, truncated (or foreign, unless
+            ``foreign``).
     """
     folder = Path(path)
-    complete, incomplete = _segment_folders(folder)
-    segments = tuple(read_segment_info(p, foreign) for p in complete)
+    units, incomplete = _units(folder)
+    segments = tuple(_unit_info(unit, foreign) for unit in units)
     return BagInfo(folder, segments, tuple(incomplete))
 
 

@@ -1,13 +1,15 @@
-"""The bag recorder: an observer of runs (and of the twin's physics frames) that writes a segmented ROS 2 bag.
+"""The bag recorder: an observer of runs (and of the twin's physics frames) that writes one split ROS 2 bag.
 
-Layout: ``<bag>/segment_0000/``, ``<bag>/segment_0001/``, ... each a complete rosbag2 folder (metadata version 8 by
-default, which ROS 2 Humble and later read; 9 on request) with its own ``metadata.yaml`` (run metadata in
-``custom_data``, in an MCAP Metadata record ``emdb.run`` and on the latched ``/emdb/run_metadata`` topic, see
-:mod:`logs.bagmeta`), so every closed segment reads back on its own. A new segment starts after every ``segment_trials``
-trials or ``segment_seconds`` of bag time, whichever comes first; a process killed mid-run loses only the open segment
-(rosbags writes ``metadata.yaml`` and the MCAP summary on close). Each segment starts with ``/robot_description``,
-``/tf_static`` and the run metadata (offered transient local, depth 1) and a full ``/scene/markers`` array, so it is
-self-contained in ROS 2 viewers.
+Layout (:mod:`logs.bagfolder`): ``<bag>/<name>_0.mcap``, ``<bag>/<name>_1.mcap``, ... and one ``<bag>/metadata.yaml``
+(metadata version 8 by default, which ROS 2 Humble and later read; 9 on request) listing every closed file, as
+rosbag2 splits a bag, so ``ros2 bag info/play <bag>`` take the whole run. A new file starts after every
+``segment_trials`` trials or ``segment_seconds`` of bag time, whichever comes first. The open file is written into a
+staging folder ``<bag>/<name>_<i>/``; when it closes (rosbags writes its MCAP summary then) it moves into the bag and
+``metadata.yaml`` is rewritten atomically, so a process killed mid-run loses only the open file. The run metadata is
+in ``custom_data``, in each file's MCAP Metadata record ``emdb.run`` and on the latched ``/emdb/run_metadata`` topic
+(see :mod:`logs.bagmeta`). Each file starts with ``/robot_description``, ``/tf_static``, the robot's meshes
+(``/robot/model``) and the run metadata (offered transient local, depth 1) and the full scene (``/scene/markers``,
+``/scene/entities``), so every file also reads, and draws, on its own.
 
 TF (as ``robot_state_publisher`` would publish it from the URDF on ``/robot_description``): ``world -> base_footprint``,
 every moving joint parent -> child, fruits and the scale on ``/tf``; every fixed joint and the fixtures that never move
@@ -20,12 +22,14 @@ and runs record only the cognitive topics.
 The recorder never changes the run: it reads records, copies what it writes, draws no random numbers and keeps no
 reference to the run's arrays. Physics frames that arrive before ``on_run_start`` (the world's first reset happens
 before the runner announces the run) are held, as built messages, and written when the run starts; other events before
-``on_run_start`` and all events after ``close`` are ignored.
+``on_run_start`` and all events after ``close`` are ignored. Every message written is also handed to the optional
+``sink`` (the live view, :mod:`logs.live`) as its topic, type, stamp and CDR bytes.
 """
 
 from __future__ import annotations
 
 import signal
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final
@@ -35,6 +39,7 @@ from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, W
 from rosbags.rosbag2.errors import WriterError
 
 from logs import messages, topics
+from logs.bagfolder import file_stem, merge_infos, publish_file, write_info
 from logs.bagmeta import CLOCK_SIMULATED, CLOCK_SYNTHETIC, BagError, RunMetadata
 from logs.errors import LogsConfigError, check_flag, check_int, check_number
 from logs.markers import SceneMarkers, SceneModel
@@ -50,6 +55,7 @@ if TYPE_CHECKING:
     from twin.sim.camera import CameraImage
 
 STORAGES: Final[dict[str, StoragePlugin]] = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
+#: Folder prefix of the segments of the older layout (one complete bag per ``segment_NNNN/``), still read.
 SEGMENT_PREFIX: Final[str] = "segment_"
 #: Most physics frames held before ``on_run_start`` (older ones are dropped beyond this).
 MAX_EARLY_FRAMES: Final[int] = 10_000
@@ -69,11 +75,6 @@ def offered_qos(latched: bool) -> Qos:
                durability=QosDurability.TRANSIENT_LOCAL if latched else QosDurability.VOLATILE,
                deadline=_INFINITE, lifespan=_INFINITE, liveliness=QosLiveliness.AUTOMATIC,
                liveliness_lease_duration=_INFINITE, avoid_ros_namespace_conventions=False)
-
-
-def segment_name(index: int) -> str:
-    """Returns the folder name of segment ``index`` (``segment_0000``)."""
-    return f"{SEGMENT_PREFIX}{index:04d}"
 
 
 @dataclass(frozen=True)
@@ -121,8 +122,12 @@ class RecorderConfig:
             check_number(f"bag.{name}", getattr(self, name), 0, low_open=True, finite=False)
 
 
+#: Receives every message the recorder writes: topic, message type, stamp (ns) and its CDR bytes.
+MessageSink = Callable[[str, str, int, bytes], None]
+
+
 class _Segment:
-    """One open rosbag2 folder and its connections (opened on the first message it receives)."""
+    """The open file of the bag: a single-file rosbag2 bag in its staging folder, and its connections."""
 
     def __init__(self, path: Path, config: RecorderConfig) -> None:
         self.path = path
@@ -136,17 +141,16 @@ class _Segment:
         self.start_ns: int | None = None
         self.has_static = False
 
-    def write(self, topic: str, stamp_ns: int, msg: Any) -> None:
+    def write(self, topic: str, stamp_ns: int, raw: bytes) -> None:
         msgtype = topics.ALL_TOPICS[topic]
-        store = bag_typestore()
         conn = self.connections.get(topic)
         if conn is None:
-            conn = self.writer.add_connection(topic, msgtype, typestore=store,
+            conn = self.writer.add_connection(topic, msgtype, typestore=bag_typestore(),
                                               offered_qos_profiles=[offered_qos(topic in topics.LATCHED_TOPICS)])
             self.connections[topic] = conn
         if self.start_ns is None:
             self.start_ns = stamp_ns
-        self.writer.write(conn, stamp_ns, store.serialize_cdr(msg, msgtype))
+        self.writer.write(conn, stamp_ns, raw)
 
     def close(self, metadata: RunMetadata) -> None:
         data = metadata.to_custom_data()
@@ -158,18 +162,21 @@ class _Segment:
 
 
 class BagRecorder:
-    """Writes a run to a segmented ROS 2 bag; implements ``architecture.events.RunObserver``.
+    """Writes a run to one split ROS 2 bag; implements ``architecture.events.RunObserver``.
 
     Args:
         path: the bag folder to create (must not exist, or be an empty folder).
-        config: storage, compression, segmentation and rates.
+        config: storage, compression, splitting and rates.
+        sink: also called with every message written (topic, type, stamp, CDR bytes); None: none.
 
     Raises:
         BagError: ``path`` exists and is not an empty folder.
     """
 
-    def __init__(self, path: Path | str, config: RecorderConfig | None = None) -> None:
+    def __init__(self, path: Path | str, config: RecorderConfig | None = None,
+                 sink: MessageSink | None = None) -> None:
         self.path = Path(path)
+        self.sink = sink
         self.config = config or RecorderConfig()
         if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
             raise BagError(f"{self.path}: exists already and is not an empty folder; not overwriting")
@@ -188,6 +195,8 @@ class BagRecorder:
         self._tf_static: Any | None = None
         self._markers: SceneMarkers | None = None
         self._orders: dict[str, list[str]] = {}
+        self._file_infos: list[dict[str, Any]] = []
+        #: The storage files closed so far (each listed in ``<bag>/metadata.yaml``), in order.
         self.closed_segments: list[Path] = []
         self.message_count = 0
 
@@ -373,18 +382,26 @@ class BagRecorder:
             if topic == topics.TF_STATIC:
                 return  # the opening of the segment wrote it
         assert self._segment is not None
-        self._segment.write(topic, self._clock_ns, msg)
+        self._put(topic, msg)
         if topic == topics.TF_STATIC:
             self._segment.has_static = True
+
+    def _put(self, topic: str, msg: Any) -> None:
+        assert self._segment is not None
+        msgtype = topics.ALL_TOPICS[topic]
+        raw = bytes(bag_typestore().serialize_cdr(msg, msgtype))
+        self._segment.write(topic, self._clock_ns, raw)
         self.message_count += 1
+        if self.sink is not None:
+            self.sink(topic, msgtype, self._clock_ns, raw)
 
     def _open_segment(self) -> None:
-        path = self.path / segment_name(self._segment_index)
+        path = self.path / file_stem(self.path, self._segment_index)
         self.path.mkdir(parents=True, exist_ok=True)
         try:
             self._segment = _Segment(path, self.config)
         except WriterError as err:
-            raise BagError(f"{path}: cannot create the segment: {err}") from err
+            raise BagError(f"{path}: cannot create the bag file: {err}") from err
         opening = []
         if self._metadata is not None:
             meta = RunMetadata(**{**self._metadata.__dict__, "segment": self._segment_index})
@@ -396,8 +413,7 @@ class BagRecorder:
         if self._markers is not None:
             self._markers.restart()
         for topic, msg in opening:
-            self._segment.write(topic, self._clock_ns, msg)
-            self.message_count += 1
+            self._put(topic, msg)
         self._segment.has_static = self._tf_static is not None
 
     def _close_segment(self) -> None:
@@ -408,8 +424,14 @@ class BagRecorder:
         try:
             segment.close(meta)
         except (WriterError, OSError) as err:
-            raise BagError(f"{segment.path}: cannot close the segment: {err}") from err
-        self.closed_segments.append(segment.path)
+            raise BagError(f"{segment.path}: cannot close the bag file: {err}") from err
+        info = publish_file(segment.path, self.path)
+        self._file_infos.append(info)
+        try:
+            write_info(self.path, merge_infos(self._file_infos, self._metadata.to_custom_data()))
+        except OSError as err:
+            raise BagError(f"{self.path}: cannot write metadata.yaml: {err}") from err
+        self.closed_segments.append(self.path / info["relative_file_paths"][0])
         self._segment_index += 1
 
     def _rotate_if_due(self, trial_ended: bool) -> None:

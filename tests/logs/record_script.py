@@ -1,7 +1,7 @@
 """Records a synthetic run slowly, for the kill and signal tests (run as a subprocess).
 
-Usage: ``python record_script.py BAG [--handle-signals]``. Prints ``closed <n>`` after each closed segment and
-``writing <i>`` once segment ``i`` has been created on disk.
+Usage: ``python record_script.py BAG [--handle-signals]``. Prints ``closed <n>`` after each closed file and
+``writing <i>`` once the staging folder of file ``i`` has been created on disk.
 With ``--handle-signals`` it installs SIGINT/SIGTERM handlers as the runner does: call ``on_run_end`` and exit 0.
 """
 
@@ -16,7 +16,8 @@ from types import FrameType
 sys.path.insert(0, str(Path(__file__).resolve().parents[2]))  # the repository root, for ``tests.helpers``
 
 from architecture.events import TrialRecord  # noqa: E402
-from logs.recorder import BagRecorder, RecorderConfig, segment_name  # noqa: E402
+from logs.bagfolder import file_stem  # noqa: E402
+from logs.recorder import BagRecorder, RecorderConfig  # noqa: E402
 from tests.helpers import STAND_IN_URDF, feed, run_events, run_start  # noqa: E402
 
 
@@ -43,7 +44,7 @@ def main() -> int:
         if len(recorder.closed_segments) > closed:
             closed = len(recorder.closed_segments)
             print(f"closed {closed}", flush=True)
-        if announced < closed and (bag / segment_name(closed)).exists():
+        if announced < closed and (bag / file_stem(bag, closed)).exists():
             announced = closed
             print(f"writing {closed}", flush=True)
     recorder.on_run_end()

@@ -67,7 +67,7 @@ def _check_qos_list(profiles: object, yaml_ints: bool) -> list[dict[str, Any]]:
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
 def test_default_metadata_has_the_fields_and_types_humble_reads(tmp_path: Path, storage: str) -> None:
     _record(tmp_path / "bag", storage)
-    segment = tmp_path / "bag" / "segment_0000"
+    segment = tmp_path / "bag"
     meta = _metadata(segment)
     assert meta["version"] == 8
     assert meta["storage_identifier"] == storage
@@ -106,7 +106,7 @@ def test_mcap_channels_offer_the_same_qos_string(tmp_path: Path) -> None:
     from mcap.reader import make_reader
 
     _record(tmp_path / "bag")
-    segment = tmp_path / "bag" / "segment_0000"
+    segment = tmp_path / "bag"
     by_topic = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"]
                 for t in _metadata(segment)["topics_with_message_count"]}
     [mcap_file] = segment.glob("*.mcap")
@@ -119,7 +119,7 @@ def test_mcap_channels_offer_the_same_qos_string(tmp_path: Path) -> None:
 
 def test_version_9_on_request_writes_the_qos_as_a_list(tmp_path: Path) -> None:
     _record(tmp_path / "bag", version=9)
-    meta = _metadata(tmp_path / "bag" / "segment_0000")
+    meta = _metadata(tmp_path / "bag")
     assert meta["version"] == 9
     for item in meta["topics_with_message_count"]:
         _check_qos_list(item["topic_metadata"]["offered_qos_profiles"], yaml_ints=False)
@@ -152,7 +152,7 @@ def _content(path: Path) -> tuple[dict[str, Any], list[tuple[str, int, str]]]:
 
 def test_rosbags_convert_to_ros1_and_back_and_to_sqlite3_keeps_messages_and_run_metadata(tmp_path: Path) -> None:
     _record(tmp_path / "bag")
-    segment = tmp_path / "bag" / "segment_0000"
+    segment = tmp_path / "bag"
     original_meta, original = _content(segment)
     _convert(segment, tmp_path / "run.bag")
     _convert(tmp_path / "run.bag", tmp_path / "back")
@@ -171,7 +171,7 @@ def test_run_metadata_is_an_mcap_metadata_record_the_mcap_reader_finds(tmp_path:
     from logs.reader import read_segment_info
 
     _record(tmp_path / "bag")
-    segment = tmp_path / "bag" / "segment_0000"
+    segment = tmp_path / "bag"
     [mcap_file] = segment.glob("*.mcap")
     with mcap_file.open("rb") as stream:
         reader = make_reader(stream)

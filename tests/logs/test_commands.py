@@ -31,7 +31,7 @@ def test_inspect_prints_topics_counts_duration_and_metadata(bag: Path, capsys: p
     assert main(["inspect", str(bag)]) == 0
     out = capsys.readouterr().out
     assert out.strip() == describe_bag(open_bag(bag))
-    assert "segments:  3 closed" in out
+    assert "files:     3 closed (run_bag_0.mcap .. run_bag_2.mcap)" in out
     assert "seed=7" in out and "world=discrete" in out
     assert "29.000 s of bag time" in out  # iterations 1..30 on the 1 s synthetic clock
     policy_line = next(line for line in out.splitlines() if "/executed_policy" in line)

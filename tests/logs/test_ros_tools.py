@@ -66,7 +66,7 @@ def recorded(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
                       world_config=WorldConfig().to_dict()), world, [recorder], rng=rng)
     finally:
         world.close()
-    [mcap_file] = (folder / "bag" / "segment_0000").glob("*.mcap")
+    [mcap_file] = (folder / "bag").glob("*.mcap")
     by_topic: dict[str, list[tuple[int, Any]]] = defaultdict(list)
     with mcap_file.open("rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])

@@ -127,7 +127,7 @@ def test_twin_run_round_trips_scene_topics(tmp_path: Path, storage: str) -> None
 
 def test_mcap_decodes_with_the_independent_mcap_ros2_reader(tmp_path: Path) -> None:
     events = _record(tmp_path / "bag", "mcap", twin=True)
-    [mcap_file] = (tmp_path / "bag" / "segment_0000").glob("*.mcap")
+    [mcap_file] = (tmp_path / "bag").glob("*.mcap")
     counts: dict[str, int] = {}
     with mcap_file.open("rb") as stream:
         reader = make_reader(stream, decoder_factories=[DecoderFactory()])

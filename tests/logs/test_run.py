@@ -121,7 +121,7 @@ def test_sigterm_during_a_recorded_run_closes_the_open_segment(tmp_path: Path) -
                                cwd=Path(__file__).resolve().parents[2])
     try:
         deadline = time.monotonic() + 60
-        while not (tmp_path / "bag" / "segment_0002").exists():
+        while not (tmp_path / "bag" / "bag_2").exists():  # the staging folder of the third file
             assert time.monotonic() < deadline and process.poll() is None
             time.sleep(0.02)
         process.send_signal(signal.SIGTERM)

@@ -1,4 +1,4 @@
-"""Segment rotation, kill safety, signal handling and close semantics of the recorder."""
+"""Splitting a bag into files, kill safety, signal handling and close semantics of the recorder."""
 
 from __future__ import annotations
 
@@ -29,20 +29,37 @@ def _record(path: Path, config: RecorderConfig, trials: int = 5, frames: int = 0
     recorder.on_run_end()
 
 
-def test_rotates_every_n_trials_and_each_segment_reads_alone(tmp_path: Path) -> None:
+def test_splits_every_n_trials_into_files_of_one_bag_each_readable_alone(tmp_path: Path) -> None:
+    from rosbags.rosbag2 import Reader
+
     _record(tmp_path / "bag", RecorderConfig(segment_trials=2, segment_seconds=0.0), trials=5)
+    assert sorted(p.name for p in (tmp_path / "bag").iterdir()) == [
+        "bag_0.mcap", "bag_1.mcap", "bag_2.mcap", "metadata.yaml"]
     info = open_bag(tmp_path / "bag")
-    assert [s.path.name for s in info.segments] == ["segment_0000", "segment_0001", "segment_0002"]
+    assert [s.path.name for s in info.segments] == ["bag_0.mcap", "bag_1.mcap", "bag_2.mcap"]
     trial_ends = []
-    for segment in info.segments:
+    for index, segment in enumerate(info.segments):
         alone = verify_bag(segment.path)
-        assert alone.metadata.seed == 7 and alone.metadata.segment == int(segment.path.name[-4:])
+        assert alone.metadata.seed == 7 and alone.metadata.segment == index
         trial_ends.append([m.msg.trial for m in iter_messages(segment.path, [topics.TRIAL_END_TOPIC])])
     assert trial_ends == [[1, 2], [3, 4], [5]]
     assert info.topics[topics.POLICY_TOPIC].count == 20
+    with Reader(tmp_path / "bag") as whole:  # rosbags' own reader plays the files straight through
+        stamps = [stamp for _, stamp, _ in whole.messages()]
+        assert whole.message_count == len(stamps) == info.message_count
+    assert stamps == sorted(stamps)
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    decoded = 0
+    for segment in info.segments:
+        with segment.path.open("rb") as stream:
+            decoded += sum(1 for _ in make_reader(stream, decoder_factories=[DecoderFactory()])
+                           .iter_decoded_messages())
+    assert decoded == info.message_count
 
 
-def test_rotates_by_bag_time_and_repeats_robot_description(tmp_path: Path) -> None:
+def test_splits_by_bag_time_and_repeats_robot_description(tmp_path: Path) -> None:
     # 4 frames of 0.1 s per iteration, 4 iterations per trial: 1.6 s per trial; rotate every 1 s of bag time
     _record(tmp_path / "bag", RecorderConfig(segment_trials=0, segment_seconds=1.0), trials=2, frames=4)
     info = verify_bag(tmp_path / "bag")
@@ -105,16 +122,22 @@ def _wait_for(process: subprocess.Popen[str], line: str) -> None:
     raise AssertionError(f"the recording process ended before printing {line!r}")
 
 
-def test_sigkill_loses_only_the_open_segment(tmp_path: Path) -> None:
+def test_sigkill_leaves_a_bag_whose_metadata_lists_every_closed_file(tmp_path: Path) -> None:
+    from logs.bagfolder import read_info
+
     process = _start(tmp_path / "bag")
     try:
         _wait_for(process, "writing 3")
         process.send_signal(signal.SIGKILL)
     finally:
         process.wait(timeout=30)
+    listed = read_info(tmp_path / "bag")
+    assert listed["relative_file_paths"] == ["bag_0.mcap", "bag_1.mcap", "bag_2.mcap"]
+    assert [f["path"] for f in listed["files"]] == listed["relative_file_paths"]
     info = verify_bag(tmp_path / "bag")
     assert len(info.segments) == 3
-    assert [p.name for p in info.incomplete] == ["segment_0003"]
+    assert [f["message_count"] for f in listed["files"]] == [s.message_count for s in info.segments]
+    assert [p.name for p in info.incomplete] == ["bag_3"]  # the staging folder of the open file
     trials = [m.msg.trial for m in iter_messages(info, [topics.TRIAL_END_TOPIC])]
     assert trials == list(range(1, len(info.segments) + 1))
     for segment in info.segments:
@@ -122,7 +145,7 @@ def test_sigkill_loses_only_the_open_segment(tmp_path: Path) -> None:
 
 
 @pytest.mark.parametrize("signum", [signal.SIGTERM, signal.SIGINT])
-def test_sigterm_and_sigint_close_the_current_segment(tmp_path: Path, signum: int) -> None:
+def test_sigterm_and_sigint_close_the_current_file(tmp_path: Path, signum: int) -> None:
     process = _start(tmp_path / "bag", "--handle-signals")
     try:
         _wait_for(process, "writing 2")

@@ -47,16 +47,16 @@ def register(subparsers: Any) -> None:
     """Adds the ``inspect``, ``plot`` and ``replay`` subcommands."""
     inspect = subparsers.add_parser(
         "inspect", help="print a bag's topics, message counts, duration and run metadata",
-        description="Reads every closed segment of a bag folder written by `emdb run --bag` and prints its "
+        description="Reads every closed file of a bag written by `emdb run --bag` (the folder, or one file) and prints its "
                     "topics, message counts, bag-time duration, the run's condition, seed and config.")
-    inspect.add_argument("bag", help="bag folder")
+    inspect.add_argument("bag", help="bag folder, or one .mcap/.db3 file of it")
     inspect.set_defaults(func=_inspect)
 
     plot = subparsers.add_parser(
         "plot", help="draw iterations per trial and activation traces from a bag",
         description="Draws iterations per trial and the goal, drive and policy activation traces from the "
                     "bag alone (matplotlib, headless).")
-    plot.add_argument("bag", help="bag folder")
+    plot.add_argument("bag", help="bag folder, or one .mcap/.db3 file of it")
     plot.add_argument("--out", default=None, help="PNG to write (default: <bag>_plot.png beside the bag)")
     plot.set_defaults(func=_plot)
 
@@ -66,7 +66,7 @@ def register(subparsers: Any) -> None:
                     "the recorded timing divided by --speed (as fast as possible when only rendering "
                     "headless). --on twin instead re-executes the recorded policy sequence on a fresh twin "
                     "seeded with the recorded seed and reports where the outcomes differ.")
-    replay.add_argument("bag", help="bag folder")
+    replay.add_argument("bag", help="bag folder, or one .mcap/.db3 file of it")
     replay.add_argument("--speed", type=float, default=1.0, help="playback speed factor (default: 1)")
     replay.add_argument("--gui", action="store_true", help="open a PyBullet window (needs a display)")
     replay.add_argument("--frames", default=None, metavar="DIR", help="write rendered PNG frames into DIR")

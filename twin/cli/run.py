@@ -29,9 +29,9 @@ class RunCommandConfig:
         condition, seed, trials, out, resume, world, max_iterations, memory, extend, layout, restart_curriculum:
             as :class:`RunSpec`.
         progress: show progress (a bar on a terminal, sparse lines otherwise).
-        bag: record the run as a ROS 2 bag in this folder ("" = no bag; see ``logs.recorder``).
+        bag: record the run as one ROS 2 bag in this folder, split into files ("" = no bag; see ``logs.recorder``).
         bag_storage: bag storage, ``mcap`` (zstd chunks) or ``sqlite3``.
-        bag_segment_trials: start a new bag segment every this many trials (0 = never by trials).
+        bag_segment_trials: start a new file of the bag every this many trials (0 = never by trials).
         bag_version: rosbag2 metadata version, 8 (ROS 2 Humble and later read it) or 9 (Jazzy and later).
         camera_rate_hz: head-camera images per simulated second in a twin bag (0 = no camera).
         robot: ``zenoh:ENDPOINT`` runs the mind and skills here against the twin (or robot) served there
@@ -166,11 +166,12 @@ def register(subparsers: Any) -> None:
                              "reference for discrete, twin for the twins")
     parser.add_argument("--no-progress", dest="progress", action="store_false", help="hide the progress display")
     parser.add_argument("--bag", default="", metavar="PATH",
-                        help="record the run as a ROS 2 bag folder PATH (must not exist; default: no bag)")
+                        help="record the run as one ROS 2 bag PATH (a folder that must not exist), split into "
+                             "files PATH/<name>_<i>.mcap listed by PATH/metadata.yaml (default: no bag)")
     parser.add_argument("--bag-storage", choices=("mcap", "sqlite3"), default=defaults.bag_storage,
                         help="bag storage (default: %(default)s, zstd chunk compression)")
     parser.add_argument("--bag-segment-trials", type=int, default=defaults.bag_segment_trials,
-                        help="new bag segment every N trials, 0 = never (default: %(default)s)")
+                        help="new file of the bag every N trials, 0 = never (default: %(default)s)")
     parser.add_argument("--bag-version", type=int, choices=(8, 9), default=defaults.bag_version,
                         help="rosbag2 metadata version: 8 is read by ROS 2 Humble and later, 9 by Jazzy and "
                              "later (default: %(default)s)")

@@ -23,5 +23,5 @@ def test_bag_version_option_reaches_the_metadata(tmp_path: Path) -> None:
         assert main(["run", "--world", "discrete", "--trials", "2", "--seed", "1", "--out",
                      str(tmp_path / f"run{version}"), "--bag", str(bag), "--bag-version", str(version),
                      "--no-progress"]) == 0
-        meta = YAML(typ="safe").load((bag / "segment_0000" / "metadata.yaml").read_text(encoding="utf-8"))
+        meta = YAML(typ="safe").load((bag / "metadata.yaml").read_text(encoding="utf-8"))
         assert meta["rosbag2_bagfile_information"]["version"] == version
