@@ -6,8 +6,10 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any, Protocol, runtime_checkable
 
+from logs.errors import LogsError
 from logs.markers import SceneModel
 from logs.recorder import BagRecorder, RecorderConfig
+from logs.scene_update import robot_scene_update
 
 
 @runtime_checkable
@@ -50,7 +52,8 @@ def twin_scene_model(world: TwinSource) -> SceneModel:
 def attach_to_twin(recorder: BagRecorder, world: FrameSource,
                    on_frame: Callable[[Any], None] | None = None, camera: bool = True) -> None:
     """Records ``world``'s frames at ``recorder.config.joint_rate_hz`` on the simulated clock, with the robot's URDF,
-    the scene markers and (when ``recorder.config.camera_rate_hz`` > 0 and the world has one) the head camera.
+    the robot as a SceneUpdate with its meshes embedded, the scene markers and entities and (when
+    ``recorder.config.camera_rate_hz`` > 0 and the world has one) the head camera.
 
     Args:
         recorder: the recorder.
@@ -61,10 +64,20 @@ def attach_to_twin(recorder: BagRecorder, world: FrameSource,
     from twin.sim.scene import robot_description  # imports pybullet; only twin runs need it
 
     scene = twin_scene_model(world) if isinstance(world, TwinSource) else None
-    recorder.use_simulated_clock(robot_description(), scene)
+    urdf = robot_description()
+    recorder.use_simulated_clock(urdf, scene, robot_scene_update(urdf, resolve_package_uri))
     world.add_frame_listener(on_frame or recorder.on_frame, recorder.config.joint_rate_hz)
     if camera and recorder.config.camera_rate_hz > 0 and isinstance(world, CameraSource):
         world.add_camera_listener(recorder.on_image, recorder.config.camera_rate_hz)
+
+
+def resolve_package_uri(uri: str) -> Path:
+    """Returns the file a ``package://example-robot-data/...`` mesh URI of the twin's URDF names on this machine."""
+    from twin.sim.robot_model import PACKAGE_PREFIX, example_robot_data_dir
+
+    if not uri.startswith(PACKAGE_PREFIX):
+        raise LogsError(f"mesh {uri!r}: not under {PACKAGE_PREFIX} (the only package the twin's URDF uses)")
+    return example_robot_data_dir() / uri[len(PACKAGE_PREFIX):]
 
 
 def recorder_for(path: Path | str, world: object, config: RecorderConfig | None = None) -> BagRecorder:

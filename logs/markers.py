@@ -63,34 +63,53 @@ def _rgba(text: str | None) -> RGBA:
     return values[0], values[1], values[2], values[3]
 
 
+def material_colours(robot: ET.Element) -> dict[str, RGBA]:
+    """Returns the colour of every named ``<material>`` of a URDF that has a ``<color>``."""
+    return {m.get("name", ""): _rgba(m.find("color").get("rgba")) for m in robot.iter("material")  # type: ignore[union-attr]
+            if m.find("color") is not None}
+
+
+def visual_shape(visual: ET.Element) -> tuple[int, tuple[float, float, float]] | None:
+    """Returns the marker type and scale (m: a box's size, a cylinder's and a sphere's diameters and height) of a
+    URDF ``<visual>``, or None when its geometry is not a box, cylinder or sphere."""
+    geometry = visual.find("geometry")
+    shape = None if geometry is None else next(iter(geometry), None)
+    if shape is None or shape.tag not in {"box", "cylinder", "sphere"}:
+        return None
+    if shape.tag == "box":
+        x, y, z = (float(v) for v in shape.get("size", "0 0 0").split())
+        return CUBE, (x, y, z)
+    if shape.tag == "cylinder":
+        radius, length = float(shape.get("radius", "0")), float(shape.get("length", "0"))
+        return CYLINDER, (2 * radius, 2 * radius, length)
+    radius = float(shape.get("radius", "0"))
+    return SPHERE, (2 * radius, 2 * radius, 2 * radius)
+
+
+def visual_material(visual: ET.Element, colours: Mapping[str, RGBA]) -> tuple[RGBA, str]:
+    """Returns the colour (its own ``<color>``, else the named material's, else light grey) and material name of a
+    URDF ``<visual>``."""
+    material = visual.find("material")
+    name = "" if material is None else material.get("name", "")
+    own = None if material is None else material.find("color")
+    return (_rgba(own.get("rgba")) if own is not None else colours.get(name, _rgba(None))), name
+
+
 def urdf_primitives(text: str) -> list[Primitive]:
     """Returns the box, cylinder and sphere visuals of URDF ``text`` posed in its root link's frame (meshes are
     skipped; moving joints at position 0)."""
     robot = ET.fromstring(text)
-    colours = {m.get("name", ""): _rgba(m.find("color").get("rgba")) for m in robot.iter("material")  # type: ignore[union-attr]
-               if m.find("color") is not None}
+    colours = material_colours(robot)
     link_poses = TfTree.from_urdf(text).link_poses({})
     out = []
     for link in robot.findall("link"):
         for visual in link.findall("visual"):
-            geometry = visual.find("geometry")
-            shape = None if geometry is None else next(iter(geometry), None)
-            if shape is None or shape.tag not in {"box", "cylinder", "sphere"}:
+            shape = visual_shape(visual)
+            if shape is None:
                 continue
-            if shape.tag == "box":
-                x, y, z = (float(v) for v in shape.get("size", "0 0 0").split())
-                kind, scale = CUBE, (x, y, z)
-            elif shape.tag == "cylinder":
-                radius, length = float(shape.get("radius", "0")), float(shape.get("length", "0"))
-                kind, scale = CYLINDER, (2 * radius, 2 * radius, length)
-            else:
-                radius = float(shape.get("radius", "0"))
-                kind, scale = SPHERE, (2 * radius, 2 * radius, 2 * radius)
-            material = visual.find("material")
-            name = "" if material is None else material.get("name", "")
-            rgba = colours.get(name, _rgba(None))
+            rgba, name = visual_material(visual, colours)
             pose = link_poses[link.get("name", "")] @ origin_matrix(visual.find("origin"))
-            out.append(Primitive(pose, kind, scale, rgba, name))
+            out.append(Primitive(pose, shape[0], shape[1], rgba, name))
     return out
 
 

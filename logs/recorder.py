@@ -7,9 +7,11 @@ rosbag2 splits a bag, so ``ros2 bag info/play <bag>`` take the whole run. A new 
 staging folder ``<bag>/<name>_<i>/``; when it closes (rosbags writes its MCAP summary then) it moves into the bag and
 ``metadata.yaml`` is rewritten atomically, so a process killed mid-run loses only the open file. The run metadata is
 in ``custom_data``, in each file's MCAP Metadata record ``emdb.run`` and on the latched ``/emdb/run_metadata`` topic
-(see :mod:`logs.bagmeta`). Each file starts with ``/robot_description``, ``/tf_static``, the robot's meshes
-(``/robot/model``) and the run metadata (offered transient local, depth 1) and the full scene (``/scene/markers``,
-``/scene/entities``), so every file also reads, and draws, on its own.
+(see :mod:`logs.bagmeta`). Each file starts with ``/robot_description``, ``/tf_static`` and the run metadata
+(offered transient local, depth 1) and the full scene (``/scene/markers``, and the same as ``foxglove_msgs/SceneUpdate``
+on ``/scene/entities``), so every file also reads on its own. The robot with its meshes embedded (``/scene/robot``,
+:mod:`logs.scene_update`, several MB) is written once per bag, at the start of the first file (of every file with
+``robot_model_every_file``).
 
 TF (as ``robot_state_publisher`` would publish it from the URDF on ``/robot_description``): ``world -> base_footprint``,
 every moving joint parent -> child, fruits and the scale on ``/tf``; every fixed joint and the fixtures that never move
@@ -45,6 +47,7 @@ from logs.errors import LogsConfigError, check_flag, check_int, check_number
 from logs.markers import SceneMarkers, SceneModel
 from logs.mcap_metadata import add_metadata
 from logs.messages import FrameLike
+from logs.scene_update import scene_update_from_markers
 from logs.types import bag_typestore
 from twin.sim.tftree import TfTree
 
@@ -95,6 +98,8 @@ class RecorderConfig:
             of TinyRenderer time on this 2-core machine (docs/benchmarks.md).
         marker_period_s: ``/scene/markers`` is repeated in full at least this often (bag time), besides every
             change of the scene.
+        robot_model_every_file: write ``/scene/robot`` (the meshes, about 8 MB before compression) at the start
+            of every file instead of the first only.
     """
 
     storage: str = "mcap"
@@ -106,6 +111,7 @@ class RecorderConfig:
     bag_version: int = 8
     camera_rate_hz: float = 0.1
     marker_period_s: float = 10.0
+    robot_model_every_file: bool = False
 
     def __post_init__(self) -> None:
         if self.storage not in STORAGES:
@@ -116,6 +122,7 @@ class RecorderConfig:
         check_number("bag.camera_rate_hz", self.camera_rate_hz, 0, finite=True)
         check_number("bag.marker_period_s", self.marker_period_s, 0, low_open=True, finite=True)
         check_flag("bag.compress", self.compress)
+        check_flag("bag.robot_model_every_file", self.robot_model_every_file)
         check_int("bag.segment_trials", self.segment_trials, 0)
         check_number("bag.segment_seconds", self.segment_seconds, 0, finite=False)
         for name in ("joint_rate_hz", "iteration_period_s"):
@@ -194,6 +201,7 @@ class BagRecorder:
         self._tree_links: frozenset[str] = frozenset()
         self._tf_static: Any | None = None
         self._markers: SceneMarkers | None = None
+        self._robot_model: Any | None = None
         self._orders: dict[str, list[str]] = {}
         self._file_infos: list[dict[str, Any]] = []
         #: The storage files closed so far (each listed in ``<bag>/metadata.yaml``), in order.
@@ -201,18 +209,22 @@ class BagRecorder:
         self.message_count = 0
 
     # ----------------------------------------------------------------- twin hooks
-    def use_simulated_clock(self, robot_description: str, scene: SceneModel | None = None) -> None:
+    def use_simulated_clock(self, robot_description: str, scene: SceneModel | None = None,
+                            robot_model: Any | None = None) -> None:
         """Switches to the twin's clock (frame simulation time) and records the robot and the scene.
 
         Args:
             robot_description: the URDF for ``/robot_description``; its joints give ``/tf`` and ``/tf_static``.
-            scene: fixture and fruit models for ``/scene/markers`` (None: no markers).
+            scene: fixture and fruit models for ``/scene/markers`` and ``/scene/entities`` (None: neither).
+            robot_model: the robot's ``SceneUpdate`` for ``/scene/robot``
+                (:func:`logs.scene_update.robot_scene_update`; None: not written).
         """
         self._clock_kind = CLOCK_SIMULATED
         self._robot_description = robot_description
         self._tree = TfTree.from_urdf(robot_description)
         self._tree_links = frozenset({self._tree.root} | {j.child for j in self._tree.joints})
         self._markers = None if scene is None else SceneMarkers(scene, self.config.marker_period_s)
+        self._robot_model = robot_model
 
     def on_frame(self, frame: FrameLike) -> None:
         """Physics-frame listener: writes ``/clock``, ``/joint_states``, ``/tf`` and (when due) ``/scene/markers``
@@ -270,6 +282,7 @@ class BagRecorder:
             markers = self._markers.update(frame, stamp)
             if markers is not None:
                 batch.append((topics.SCENE_MARKERS, markers))
+                batch.append((topics.SCENE_ENTITIES, scene_update_from_markers(markers, stamp)))
         return batch
 
     # ----------------------------------------------------------------- RunObserver
@@ -410,6 +423,8 @@ class BagRecorder:
             opening.append((topics.ROBOT_DESCRIPTION, messages.string_msg(self._robot_description)))
         if self._tf_static is not None:
             opening.append((topics.TF_STATIC, self._tf_static))
+        if self._robot_model is not None and (self._segment_index == 0 or self.config.robot_model_every_file):
+            opening.append((topics.ROBOT_MODEL, self._robot_model))
         if self._markers is not None:
             self._markers.restart()
         for topic, msg in opening:

@@ -15,6 +15,7 @@ from logs.types import (
     MEMORY_EVENT,
     NAMED_VALUES,
     PERCEPT,
+    SCENE_UPDATE,
     STRING,
     TF_MESSAGE,
     TRIAL_END,
@@ -26,6 +27,10 @@ TF: Final[str] = "/tf"
 TF_STATIC: Final[str] = "/tf_static"
 CLOCK_TOPIC: Final[str] = "/clock"
 SCENE_MARKERS: Final[str] = "/scene/markers"
+#: The scene as ``foxglove_msgs/msg/SceneUpdate`` (the markers restated as Foxglove entities).
+SCENE_ENTITIES: Final[str] = "/scene/entities"
+#: The robot as ``foxglove_msgs/msg/SceneUpdate``: an entity per link, meshes embedded.
+ROBOT_MODEL: Final[str] = "/scene/robot"
 CAMERA_IMAGE: Final[str] = "/xtion/rgb/image_raw/compressed"
 CAMERA_INFO_TOPIC: Final[str] = "/xtion/rgb/camera_info"
 ROSOUT: Final[str] = "/rosout"
@@ -64,6 +69,8 @@ SCENE_TOPICS: Final[dict[str, str]] = {
     TF_STATIC: TF_MESSAGE,
     CLOCK_TOPIC: CLOCK,
     SCENE_MARKERS: MARKER_ARRAY,
+    SCENE_ENTITIES: SCENE_UPDATE,
+    ROBOT_MODEL: SCENE_UPDATE,
 }
 #: Topics of the head camera (twin runs with the camera on).
 CAMERA_TOPICS: Final[dict[str, str]] = {
@@ -71,7 +78,7 @@ CAMERA_TOPICS: Final[dict[str, str]] = {
     CAMERA_INFO_TOPIC: CAMERA_INFO,
 }
 #: Topics offered transient local (depth 1), so a replay serves late subscribers as a latched publisher would.
-LATCHED_TOPICS: Final[frozenset[str]] = frozenset({ROBOT_DESCRIPTION, TF_STATIC, RUN_METADATA})
+LATCHED_TOPICS: Final[frozenset[str]] = frozenset({ROBOT_DESCRIPTION, TF_STATIC, RUN_METADATA, ROBOT_MODEL})
 #: Every topic an e-MDB bag may hold.
 ALL_TOPICS: Final[dict[str, str]] = {**SCENE_TOPICS, **CAMERA_TOPICS, **COGNITIVE_TOPICS}
 #: The activation topics, keyed by what they hold (for plots).

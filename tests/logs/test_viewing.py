@@ -62,3 +62,14 @@ def test_layout_names_only_recorded_topics_and_fields() -> None:
     topics_named = {s for s in named if "." not in s}
     assert topics_named <= set(topics.ALL_TOPICS), topics_named - set(topics.ALL_TOPICS)
     assert {topics.ROBOT_DESCRIPTION, topics.SCENE_MARKERS, topics.CAMERA_IMAGE, topics.ROSOUT} <= topics_named
+
+
+def test_layout_draws_the_robot_and_the_scene_once_from_the_embedded_entities() -> None:
+    layout = json.loads(LAYOUT.read_text(encoding="utf-8"))
+    panel = layout["configById"]["3D!emdb3d"]
+    visible = {name for name, setting in panel["topics"].items() if setting["visible"]}
+    assert {topics.ROBOT_MODEL, topics.SCENE_ENTITIES} <= visible
+    # the URDF and the markers draw the same bodies: off by default, and the URDF declared once (no URDF layer)
+    assert not visible & {topics.ROBOT_DESCRIPTION, topics.SCENE_MARKERS}
+    assert [k for k, layer in panel["layers"].items() if layer["layerId"] == "foxglove.Urdf"] == []
+    assert _strings(panel).count(topics.ROBOT_DESCRIPTION) == 1
