@@ -8,7 +8,7 @@ from typing import Any, Protocol, runtime_checkable
 
 from logs.errors import LogsError
 from logs.markers import SceneModel
-from logs.recorder import BagRecorder, RecorderConfig
+from logs.recorder import BagRecorder, MessageSink, RecorderConfig
 from logs.scene_update import robot_scene_update
 
 
@@ -24,6 +24,13 @@ class CameraSource(Protocol):
     """A world with a head camera (``twin.sim.embodied.EmbodiedWorld``)."""
 
     def add_camera_listener(self, listener: Callable[[Any], None], rate_hz: float) -> None: ...
+
+
+@runtime_checkable
+class HeadSource(Protocol):
+    """A world whose head the camera recording can aim (``twin.sim.embodied.EmbodiedWorld``'s PyBullet driver)."""
+
+    driver: Any
 
 
 @runtime_checkable
@@ -53,7 +60,9 @@ def attach_to_twin(recorder: BagRecorder, world: FrameSource,
                    on_frame: Callable[[Any], None] | None = None, camera: bool = True) -> None:
     """Records ``world``'s frames at ``recorder.config.joint_rate_hz`` on the simulated clock, with the robot's URDF,
     the robot as a SceneUpdate with its meshes embedded, the scene markers and entities and (when
-    ``recorder.config.camera_rate_hz`` > 0 and the world has one) the head camera.
+    ``recorder.config.camera_rate_hz`` > 0 and the world has one) the head camera. With the camera recorded, the head
+    is first tilted down to the table (:func:`twin.sim.head.aim_head`; frames of that move are recorded too), so the
+    images show the scene rather than the sky: the one change a recording makes to the run.
 
     Args:
         recorder: the recorder.
@@ -67,6 +76,10 @@ def attach_to_twin(recorder: BagRecorder, world: FrameSource,
     urdf = robot_description()
     recorder.use_simulated_clock(urdf, scene, robot_scene_update(urdf, resolve_package_uri))
     world.add_frame_listener(on_frame or recorder.on_frame, recorder.config.joint_rate_hz)
+    if recorder.config.camera_rate_hz > 0 and isinstance(world, CameraSource) and isinstance(world, HeadSource):
+        from twin.sim.head import aim_head
+
+        aim_head(world.driver)
     if camera and recorder.config.camera_rate_hz > 0 and isinstance(world, CameraSource):
         world.add_camera_listener(recorder.on_image, recorder.config.camera_rate_hz)
 
@@ -80,9 +93,11 @@ def resolve_package_uri(uri: str) -> Path:
     return example_robot_data_dir() / uri[len(PACKAGE_PREFIX):]
 
 
-def recorder_for(path: Path | str, world: object, config: RecorderConfig | None = None) -> BagRecorder:
-    """Returns a recorder for a run on ``world``; a world with physics frames gets them recorded too."""
-    recorder = BagRecorder(path, config)
+def recorder_for(path: Path | str | None, world: object, config: RecorderConfig | None = None,
+                 sink: MessageSink | None = None) -> BagRecorder:
+    """Returns a recorder for a run on ``world`` (a bag at ``path`` unless None, and every message handed to
+    ``sink``); a world with physics frames gets them recorded too."""
+    recorder = BagRecorder(path, config, sink)
     if isinstance(world, FrameSource):
         attach_to_twin(recorder, world)
     return recorder

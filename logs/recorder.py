@@ -22,10 +22,11 @@ last frame before them); on the discrete world, iteration ``k`` is stamped ``k *
 and runs record only the cognitive topics.
 
 The recorder never changes the run: it reads records, copies what it writes, draws no random numbers and keeps no
-reference to the run's arrays. Physics frames that arrive before ``on_run_start`` (the world's first reset happens
-before the runner announces the run) are held, as built messages, and written when the run starts; other events before
-``on_run_start`` and all events after ``close`` are ignored. Every message written is also handed to the optional
-``sink`` (the live view, :mod:`logs.live`) as its topic, type, stamp and CDR bytes.
+reference to the run's arrays (``logs.attach`` tilts the twin's head to the table before a run that records the
+camera; that is the one change recording makes). Physics frames that arrive before ``on_run_start`` (the world's first
+reset happens before the runner announces the run) are held, as built messages, and written when the run starts; other
+events before ``on_run_start`` and all events after ``close`` are ignored. Every message written is also handed to the
+optional ``sink`` (the live view, :mod:`logs.live`) as its topic, type, stamp and CDR bytes.
 """
 
 from __future__ import annotations
@@ -134,32 +135,39 @@ MessageSink = Callable[[str, str, int, bytes], None]
 
 
 class _Segment:
-    """The open file of the bag: a single-file rosbag2 bag in its staging folder, and its connections."""
+    """The open file of the bag: a single-file rosbag2 bag in its staging folder, and its connections (with no
+    path, a file that is not written: the live view without a bag)."""
 
-    def __init__(self, path: Path, config: RecorderConfig) -> None:
+    def __init__(self, path: Path | None, config: RecorderConfig) -> None:
         self.path = path
-        self.writer = Writer(path, version=config.bag_version,  # type: ignore[arg-type]
-                             storage_plugin=STORAGES[config.storage])
-        if config.storage == "mcap" and config.compress:
-            self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        self.writer.open()
+        self.writer: Writer | None = None
+        if path is not None:
+            self.writer = Writer(path, version=config.bag_version,  # type: ignore[arg-type]
+                                 storage_plugin=STORAGES[config.storage])
+            if config.storage == "mcap" and config.compress:
+                self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+            self.writer.open()
         self.connections: dict[str, Connection] = {}
         self.trials = 0
         self.start_ns: int | None = None
         self.has_static = False
 
     def write(self, topic: str, stamp_ns: int, raw: bytes) -> None:
+        if self.start_ns is None:
+            self.start_ns = stamp_ns
+        if self.writer is None:
+            return
         msgtype = topics.ALL_TOPICS[topic]
         conn = self.connections.get(topic)
         if conn is None:
             conn = self.writer.add_connection(topic, msgtype, typestore=bag_typestore(),
                                               offered_qos_profiles=[offered_qos(topic in topics.LATCHED_TOPICS)])
             self.connections[topic] = conn
-        if self.start_ns is None:
-            self.start_ns = stamp_ns
         self.writer.write(conn, stamp_ns, raw)
 
     def close(self, metadata: RunMetadata) -> None:
+        if self.writer is None or self.path is None:
+            return
         data = metadata.to_custom_data()
         for key, value in data.items():
             self.writer.set_custom_data(key, value)
@@ -172,7 +180,8 @@ class BagRecorder:
     """Writes a run to one split ROS 2 bag; implements ``architecture.events.RunObserver``.
 
     Args:
-        path: the bag folder to create (must not exist, or be an empty folder).
+        path: the bag folder to create (must not exist, or be an empty folder); None: write no bag, only hand the
+            messages to ``sink`` (files still "split", so latched messages are repeated at each file start).
         config: storage, compression, splitting and rates.
         sink: also called with every message written (topic, type, stamp, CDR bytes); None: none.
 
@@ -180,12 +189,12 @@ class BagRecorder:
         BagError: ``path`` exists and is not an empty folder.
     """
 
-    def __init__(self, path: Path | str, config: RecorderConfig | None = None,
+    def __init__(self, path: Path | str | None, config: RecorderConfig | None = None,
                  sink: MessageSink | None = None) -> None:
-        self.path = Path(path)
+        self.path = None if path is None else Path(path)
         self.sink = sink
         self.config = config or RecorderConfig()
-        if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
+        if self.path is not None and self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
             raise BagError(f"{self.path}: exists already and is not an empty folder; not overwriting")
         self._metadata: RunMetadata | None = None
         self._segment: _Segment | None = None
@@ -409,8 +418,9 @@ class BagRecorder:
             self.sink(topic, msgtype, self._clock_ns, raw)
 
     def _open_segment(self) -> None:
-        path = self.path / file_stem(self.path, self._segment_index)
-        self.path.mkdir(parents=True, exist_ok=True)
+        path = None if self.path is None else self.path / file_stem(self.path, self._segment_index)
+        if self.path is not None:
+            self.path.mkdir(parents=True, exist_ok=True)
         try:
             self._segment = _Segment(path, self.config)
         except WriterError as err:
@@ -440,6 +450,9 @@ class BagRecorder:
             segment.close(meta)
         except (WriterError, OSError) as err:
             raise BagError(f"{segment.path}: cannot close the bag file: {err}") from err
+        if segment.path is None or self.path is None:
+            self._segment_index += 1
+            return
         info = publish_file(segment.path, self.path)
         self._file_infos.append(info)
         try:

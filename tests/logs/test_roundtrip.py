@@ -91,8 +91,9 @@ def test_discrete_run_round_trips_cognitive_topics_only(tmp_path: Path, storage:
 def test_twin_run_round_trips_scene_topics(tmp_path: Path, storage: str) -> None:
     events = _record(tmp_path / "bag", storage, twin=True)
     info = open_bag(tmp_path / "bag")
-    # no scene model and no camera in this stand-in run
-    assert set(info.topics) == set(topics.ALL_TOPICS) - set(topics.CAMERA_TOPICS) - {topics.SCENE_MARKERS}
+    # no scene model, no robot model and no camera in this stand-in run
+    assert set(info.topics) == set(topics.ALL_TOPICS) - set(topics.CAMERA_TOPICS) - {
+        topics.SCENE_MARKERS, topics.SCENE_ENTITIES, topics.ROBOT_MODEL}
     assert info.metadata.clock == CLOCK_SIMULATED
     grouped = _by_topic(tmp_path / "bag")
     _check_cognitive(events, grouped)

@@ -19,6 +19,7 @@ from twin.world.base import World
 from twin.world.config import LAYOUT_NAMES
 
 LAST_TRIALS = 100  # trials summarised when a run ends (the paper's final window is the last 100 of 750)
+DEFAULT_VIEW = "127.0.0.1:8765"  # where --view listens without a value (logs.live.DEFAULT_HOST/DEFAULT_PORT)
 
 
 @dataclass(frozen=True)
@@ -36,6 +37,8 @@ class RunCommandConfig:
         camera_rate_hz: head-camera images per simulated second in a twin bag (0 = no camera).
         robot: ``zenoh:ENDPOINT`` runs the mind and skills here against the twin (or robot) served there
             (``emdb serve``; world ``twin``); "" = the world in this process.
+        view: serve the run's topics live over the Foxglove WebSocket protocol at ``HOST:PORT`` (``logs.live``;
+            "" = no live view).
     """
 
     condition: str = "full"
@@ -56,6 +59,7 @@ class RunCommandConfig:
     bag_version: int = 8
     camera_rate_hz: float = 0.1
     robot: str = ""
+    view: str = ""
 
     @property
     def spec(self) -> RunSpec:
@@ -66,31 +70,54 @@ class RunCommandConfig:
 
     def __post_init__(self) -> None:
         _ = self.spec
+        if self.view:
+            from logs.live import ViewEndpoint
+
+            ViewEndpoint.parse(self.view)
         if self.robot:
             from twin.wire.robot import parse_robot
 
             parse_robot(self.robot, self.world)
 
 
-def _observers_for(config: RunCommandConfig) -> Any:
-    """The run's observers: a bag recorder when ``config.bag`` is set (it also records a twin's frames)."""
-    if not config.bag:
+def _observers_for(config: RunCommandConfig, view: Any = None) -> Any:
+    """The run's observers: a recorder when ``config.bag`` is set or a live ``view`` is given (it also records a
+    twin's frames; it writes the bag when there is one and hands every message to the view)."""
+    if not config.bag and view is None:
         return None
 
     def make(world: World) -> Sequence[RunObserver]:
         from logs.attach import recorder_for
         from logs.recorder import RecorderConfig
 
-        return [recorder_for(config.bag, world, RecorderConfig(storage=config.bag_storage,
-                                                               segment_trials=config.bag_segment_trials,
-                                                               bag_version=config.bag_version,
-                                                               camera_rate_hz=config.camera_rate_hz))]
+        return [recorder_for(config.bag or None, world, RecorderConfig(storage=config.bag_storage,
+                                                                       segment_trials=config.bag_segment_trials,
+                                                                       bag_version=config.bag_version,
+                                                                       camera_rate_hz=config.camera_rate_hz),
+                             view)]
 
     return make
 
 
 def run_command(config: RunCommandConfig) -> RunResult:
-    """Runs (or resumes) one run as ``config`` says, with progress and observers, and returns how it ended."""
+    """Runs (or resumes) one run as ``config`` says, with progress, observers and the live view, and returns how
+    it ended (the view stops when the run ends)."""
+    if not config.view:
+        return _run(config, None)
+    import sys
+
+    from logs.live import LiveView, ViewEndpoint
+
+    view = LiveView(ViewEndpoint.parse(config.view))
+    print(f"live view: ws://{view.endpoint.host}:{view.port} (Foxglove: Open connection, Foxglove WebSocket)",
+          file=sys.stderr, flush=True)
+    try:
+        return _run(config, view)
+    finally:
+        view.close()
+
+
+def _run(config: RunCommandConfig, view: Any) -> RunResult:
     spec = config.spec
     label = f"resume {Path(spec.resume).name}" if spec.resume else f"{Path(spec.condition).stem} seed {spec.seed}"
     if config.robot:
@@ -98,9 +125,9 @@ def run_command(config: RunCommandConfig) -> RunResult:
 
         maker = robot_world_maker(config.robot)
         with Progress(label, enabled=config.progress) as progress:
-            return execute_run(spec, _observers_for(config), progress.update, maker)
+            return execute_run(spec, _observers_for(config, view), progress.update, maker)
     with Progress(label, enabled=config.progress) as progress:
-        return execute_run(spec, _observers_for(config), progress.update)
+        return execute_run(spec, _observers_for(config, view), progress.update)
 
 
 def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
@@ -113,7 +140,7 @@ def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
                             layout=args.layout or "", restart_curriculum=args.restart_curriculum,
                             progress=args.progress, bag=args.bag or "", bag_storage=args.bag_storage,
                             bag_segment_trials=args.bag_segment_trials, bag_version=args.bag_version,
-                            camera_rate_hz=args.camera_rate, robot=args.robot or "")
+                            camera_rate_hz=args.camera_rate, robot=args.robot or "", view=args.view or "")
 
 
 def _main(args: argparse.Namespace) -> int:
@@ -178,6 +205,10 @@ def register(subparsers: Any) -> None:
     parser.add_argument("--camera-rate", type=float, default=defaults.camera_rate_hz, metavar="HZ",
                         help="head-camera images per simulated second in a twin bag, 0 = no camera "
                              "(default: %(default)s)")
+    parser.add_argument("--view", nargs="?", const=f"{DEFAULT_VIEW}", default="", metavar="HOST:PORT",
+                        help="serve the run's topics live over the Foxglove WebSocket protocol (open "
+                             f"ws://HOST:PORT in Foxglove); without a value {DEFAULT_VIEW} (loopback); needs "
+                             "foxglove-sdk (pip install 'emdb-twin[view]')")
     parser.add_argument("--robot", default="", metavar="zenoh:ENDPOINT",
                         help="run the mind and skills here against the body served at ENDPOINT by `emdb serve` "
                              "(or a TIAGo++ behind zenoh-bridge-ros2dds); world twin")
