@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import json
 
-from logs.bagmeta import CLOCK_SYNTHETIC
-from logs.reader import BagInfo
+from logs import topics
+from logs.bagmeta import CLOCK_SYNTHETIC, BagError
+from logs.reader import BagInfo, iter_messages
 
 
 def _size_bytes(info: BagInfo) -> int:
@@ -43,3 +44,14 @@ def describe_bag(info: BagInfo) -> str:
     lines.append("config:")
     lines += ["  " + line for line in json.dumps(meta.config, indent=2, sort_keys=True).splitlines()]
     return "\n".join(lines)
+
+
+def robot_description_of(info: BagInfo) -> str:
+    """Returns the URDF of the bag's first ``/robot_description`` message.
+
+    Raises:
+        BagError: the bag has no ``/robot_description`` (a discrete-world run).
+    """
+    for message in iter_messages(info, [topics.ROBOT_DESCRIPTION]):
+        return str(message.msg.data)
+    raise BagError(f"{info.path}: no /robot_description topic (only twin runs record the robot)")

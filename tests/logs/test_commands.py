@@ -67,3 +67,18 @@ def test_plot_of_a_bag_without_trials_or_activations_is_an_error(tmp_path: Path)
     recorder.on_run_end()
     with pytest.raises(BagError, match="nothing to plot"):
         plot_bag(PlotConfig(tmp_path / "bag"))
+
+
+def test_inspect_writes_the_robot_description_for_ros1_rviz(tmp_path: Path, bag: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    twin_bag = tmp_path / "twin_bag"
+    recorder = BagRecorder(twin_bag, RecorderConfig(segment_trials=0))
+    recorder.use_simulated_clock(STAND_IN_URDF)
+    recorder.on_run_start(run_start("twin"))
+    for event in run_events(2, trials=1, iterations_per_trial=2, frames_per_iteration=1):
+        feed(recorder, event)
+    recorder.on_run_end()
+    assert main(["inspect", str(twin_bag / "twin_bag_0.mcap"), "--urdf", str(tmp_path / "robot.urdf")]) == 0
+    assert (tmp_path / "robot.urdf").read_text(encoding="utf-8") == STAND_IN_URDF
+    assert main(["inspect", str(bag), "--urdf", str(tmp_path / "none.urdf")]) == 1
+    assert "no /robot_description topic" in capsys.readouterr().err

@@ -41,3 +41,19 @@ def test_field_names_follow_ros_conventions() -> None:
             if code:
                 field = code.split()[1]
                 assert re.fullmatch(r"[a-z][a-z0-9_]*", field), (name, field)
+
+
+def test_mesh_package_name_resolves_in_ros_2_and_through_the_ros_1_stand_in() -> None:
+    from twin.sim.robot_model import PACKAGE_PREFIX, example_robot_data_dir
+    from twin.sim.scene import robot_description
+
+    name = PACKAGE_PREFIX.removeprefix("package://").strip("/")
+    uris = set(re.findall(r'filename="(package://[^/"]+/)', robot_description()))
+    assert uris == {PACKAGE_PREFIX}
+    share = example_robot_data_dir()
+    # ROS 2 looks the name up in the ament index of the prefix (AMENT_PREFIX_PATH=.../cmeel.prefix)
+    assert (share.parent / "ament_index" / "resource_index" / "packages" / name).is_file()
+    # ROS 1 (rospack) goes by the package.xml's <name>, which the installed one does not match
+    assert ET.parse(share / "package.xml").getroot().findtext("name") != name
+    stand_in = Path(__file__).resolve().parents[2] / "ros" / name / "package.xml"
+    assert ET.parse(stand_in).getroot().findtext("name") == name

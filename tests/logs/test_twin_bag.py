@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import io
+import re
 from collections import defaultdict
 from pathlib import Path
 from typing import Any
@@ -97,3 +98,48 @@ def test_camera_images_show_the_table_and_scene_entities_name_tf_frames(recorded
     assert entity_frames <= frames, entity_frames - frames
     assert {"table", "scale", "button", "head_2_link", "arm_left_4_link", "hand_right_palm_link"} <= entity_frames
     assert all(model.media_type == "model/stl" and len(model.data) > 84 for e in robot.entities for model in e.models)
+
+
+@pytest.mark.slow
+def test_the_documented_ros1_conversion_gives_a_bag_of_noetic_types(recorded: Path, tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    from rosbags.highlevel import AnyReader
+    from rosbags.typesys import Stores, get_typestore
+
+    convert = Path(sys.executable).with_name("rosbags-convert")
+    done = subprocess.run([str(convert), "--src", str(recorded), "--dst", str(tmp_path / "run.bag"),
+                           "--dst-typestore", "ros1_noetic", "--exclude-topic", "/rosout"],
+                          capture_output=True, text=True, timeout=120, check=False)
+    assert done.returncode == 0, done.stderr
+    noetic = get_typestore(Stores.ROS1_NOETIC)
+    decoded = 0
+    with AnyReader([tmp_path / "run.bag"]) as reader:
+        digests = {c.topic: (c.msgtype, c.digest) for c in reader.connections}
+        for connection, _, raw in reader.messages():
+            reader.deserialize(raw, connection.msgtype)
+            decoded += 1
+        assert decoded == reader.message_count
+    assert topics.ROSOUT not in digests  # its type clashes with ROS 1's /rosout
+    for topic in (topics.SCENE_MARKERS, topics.CAMERA_INFO_TOPIC, topics.JOINT_STATES, topics.CAMERA_IMAGE):
+        msgtype, digest = digests[topic]
+        assert digest == noetic.generate_msgdef(msgtype)[1], topic  # the checksum rosbag play and rviz expect
+    assert digests[topics.TF][1] == "94810edda583a504dfda3829e70d7eec"  # ROS 1 tf2_msgs/TFMessage
+
+
+@pytest.mark.slow
+def test_the_bag_picture_example_draws_the_robot_from_the_bag(recorded: Path, tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    from PIL import Image
+
+    script = Path(__file__).resolve().parents[2] / "examples" / "bag_picture.py"
+    done = subprocess.run([sys.executable, str(script), str(recorded), str(tmp_path / "view.png"), "--time", "30"],
+                          capture_output=True, text=True, timeout=300, check=False)
+    assert done.returncode == 0, done.stderr[-2000:]
+    entities, polygons = (int(v) for v in re.findall(r"(\d+) entities, (\d+) polygons", done.stdout)[0])
+    assert entities > 70 and polygons > 10_000
+    with Image.open(tmp_path / "view.png") as image:
+        assert image.size[0] > 800

@@ -7,6 +7,8 @@ import re
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 from logs import topics
 from logs.types import bag_typestore
 
@@ -73,3 +75,18 @@ def test_layout_draws_the_robot_and_the_scene_once_from_the_embedded_entities() 
     assert not visible & {topics.ROBOT_DESCRIPTION, topics.SCENE_MARKERS}
     assert [k for k, layer in panel["layers"].items() if layer["layerId"] == "foxglove.Urdf"] == []
     assert _strings(panel).count(topics.ROBOT_DESCRIPTION) == 1
+
+
+@pytest.mark.parametrize("name", ["emdb_twin.rviz", "emdb_twin_ros1.rviz"])
+def test_rviz_configs_show_recorded_topics_in_the_world_frame(name: str) -> None:
+    from ruamel.yaml import YAML
+
+    config = YAML(typ="safe").load((LAYOUT.parents[1] / "rviz" / name).read_text(encoding="utf-8"))
+    manager = config["Visualization Manager"]
+    assert manager["Global Options"]["Fixed Frame"] == "world"
+    kinds = {display["Class"].split("/")[1] for display in manager["Displays"]}
+    assert kinds == {"Grid", "RobotModel", "TF", "MarkerArray", "Image"}
+    named = {s for s in _strings(manager["Displays"]) if s.startswith("/")}
+    # the Image display subscribes to the base topic through the compressed transport
+    assert named == {topics.ROBOT_DESCRIPTION, topics.SCENE_MARKERS, topics.CAMERA_IMAGE.removesuffix("/compressed")} \
+        - ({topics.ROBOT_DESCRIPTION} if name.endswith("ros1.rviz") else set())

@@ -11,7 +11,13 @@ def _inspect(args: argparse.Namespace) -> int:
     from logs.inspect import describe_bag
     from logs.reader import open_bag
 
-    print(describe_bag(open_bag(Path(args.bag))))
+    info = open_bag(Path(args.bag))
+    print(describe_bag(info))
+    if args.urdf:
+        from logs.inspect import robot_description_of
+
+        Path(args.urdf).write_text(robot_description_of(info), encoding="utf-8")
+        print(f"wrote {args.urdf}")
     return 0
 
 
@@ -47,9 +53,12 @@ def register(subparsers: Any) -> None:
     """Adds the ``inspect``, ``plot`` and ``replay`` subcommands."""
     inspect = subparsers.add_parser(
         "inspect", help="print a bag's topics, message counts, duration and run metadata",
-        description="Reads every closed file of a bag written by `emdb run --bag` (the folder, or one file) and prints its "
-                    "topics, message counts, bag-time duration, the run's condition, seed and config.")
+        description="Reads every closed file of a bag written by `emdb run --bag` (the folder, or one file) and "
+                    "prints its topics, message counts, bag-time duration, the run's condition, seed and config.")
     inspect.add_argument("bag", help="bag folder, or one .mcap/.db3 file of it")
+    inspect.add_argument("--urdf", default=None, metavar="FILE",
+                         help="also write the bag's /robot_description to FILE (for ROS 1 rviz, which reads the "
+                              "robot_description parameter: rosparam set /robot_description -t FILE)")
     inspect.set_defaults(func=_inspect)
 
     plot = subparsers.add_parser(
