@@ -87,7 +87,7 @@ def _box(size: np.ndarray) -> np.ndarray:
 
 
 def _entity_polygons(entity: Any, frame_pose: np.ndarray) -> list[tuple[np.ndarray, tuple[float, ...]]]:
-    out = []
+    out: list[tuple[np.ndarray, tuple[float, ...]]] = []
     for model in entity.models:
         triangles = np.frombuffer(bytes(model.data), dtype=_STL, offset=84)["vertices"].astype(np.float64)
         triangles = triangles[:: max(1, len(triangles) // MAX_TRIANGLES)] * [model.scale.x, model.scale.y,

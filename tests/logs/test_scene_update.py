@@ -24,6 +24,7 @@ def test_scene_entities_restate_the_markers_frame_by_frame() -> None:
     markers = SceneMarkers(twin_scene_model(_World()), period_s=10.0)
     apple = fruit_spec("sphere", 0.07, 900.0)
     first = markers.update(_Frame({"fruit_0": (6, apple)}), 5)
+    assert first is not None
     update = scene_update_from_markers(first, 5)
     assert [d.type for d in update.deletions] == [DELETE_ALL]
     by_frame = {e.frame_id: e for e in update.entities}
@@ -53,7 +54,7 @@ def test_robot_entities_embed_every_mesh_visual_in_its_link_frame() -> None:
     assert len(models) == len(meshes) > 20
     for (link, uri), (frame, model) in zip(meshes, models, strict=True):
         assert frame == link and model.media_type == "model/stl" and model.url == ""
-        assert model.data.tobytes() == resolve_package_uri(uri).read_bytes()
+        assert model.data.tobytes() == resolve_package_uri(str(uri)).read_bytes()
 
 
 def test_a_missing_or_unloadable_mesh_is_named(tmp_path: Path) -> None:
