@@ -99,7 +99,7 @@ class RecorderConfig:
             of TinyRenderer time on this 2-core machine (docs/benchmarks.md).
         marker_period_s: ``/scene/markers`` is repeated in full at least this often (bag time), besides every
             change of the scene.
-        robot_model_every_file: write ``/scene/robot`` (the meshes, about 8 MB before compression) at the start
+        robot_model_every_file: write ``/scene/robot`` (the meshes: 7.9 MB of CDR, 2.8 MB compressed) at the start
             of every file instead of the first only.
     """
 
