@@ -24,8 +24,8 @@ class PlotConfig:
     """What ``emdb plot`` draws.
 
     Attributes:
-        bag: the bag folder.
-        out: the PNG to write; None means ``<bag folder>_plot.png`` beside the bag.
+        bag: the bag folder, or one storage file of it.
+        out: the PNG to write; None means ``<bag folder (or file stem)>_plot.png`` beside it.
         dpi: resolution of the image.
     """
 
@@ -36,7 +36,8 @@ class PlotConfig:
     @property
     def out_path(self) -> Path:
         """Where the image goes."""
-        return self.out if self.out is not None else self.bag.parent / f"{self.bag.name}_plot.png"
+        name = self.bag.stem if self.bag.suffix in {".mcap", ".db3"} else self.bag.name
+        return self.out if self.out is not None else self.bag.parent / f"{name}_plot.png"
 
 
 @dataclass
