@@ -26,6 +26,8 @@ from mcap_ros2.decoder import DecoderFactory  # noqa: E402
 from mpl_toolkits.mplot3d.art3d import Poly3DCollection  # noqa: E402
 from PIL import Image  # noqa: E402
 
+from twin.sim.tftree import pose_matrix  # noqa: E402
+
 TOPICS = ["/tf", "/tf_static", "/scene/robot", "/scene/entities", "/xtion/rgb/image_raw/compressed"]
 #: Triangles drawn per mesh at most (matplotlib draws a few ten thousand in reasonable time).
 MAX_TRIANGLES = 4000
@@ -33,13 +35,7 @@ _STL = np.dtype([("normal", "<f4", 3), ("vertices", "<f4", (3, 3)), ("attribute"
 
 
 def _matrix(translation: Any, rotation: Any) -> np.ndarray:
-    x, y, z, w = rotation.x, rotation.y, rotation.z, rotation.w
-    out = np.eye(4)
-    out[:3, :3] = [[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
-                   [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
-                   [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]]
-    out[:3, 3] = [translation.x, translation.y, translation.z]
-    return out
+    return pose_matrix((translation.x, translation.y, translation.z), (rotation.x, rotation.y, rotation.z, rotation.w))
 
 
 def _read(bag: Path, until_ns: int | None) -> tuple[dict[str, list[tuple[int, Any]]], int, int]:

@@ -28,21 +28,29 @@ OFFERED = [LEGACY_SUBPROTOCOL, SUBPROTOCOL]
 MESSAGE_DATA = 0x01
 
 
+def _read_until(ws: ClientConnection, done: Callable[[], bool], handle: Callable[[str | bytes], None],
+                deadline: float, between: Callable[[], None]) -> None:
+    """Hands every frame to ``handle`` until ``done()``, calling ``between`` before each read; fails at
+    ``deadline``."""
+    while not done():
+        assert time.monotonic() < deadline, "the expected frames did not arrive in time"
+        between()
+        try:
+            handle(ws.recv(timeout=0.2))
+        except TimeoutError:
+            continue
+
+
 def _advertised(ws: ClientConnection, wanted: set[str], deadline: float,
                 between: Callable[[], None] = lambda: None) -> dict[str, dict[str, Any]]:
     """Reads text frames until every topic of ``wanted`` is advertised; returns the channels by topic."""
     channels: dict[str, dict[str, Any]] = {}
-    while not wanted <= set(channels):
-        assert time.monotonic() < deadline, f"not advertised in time: {wanted - set(channels)}"
-        between()
-        try:
-            frame = ws.recv(timeout=0.2)
-        except TimeoutError:
-            continue
-        if isinstance(frame, str):
-            op = json.loads(frame)
-            if op["op"] == "advertise":
-                channels.update({c["topic"]: c for c in op["channels"]})
+
+    def handle(frame: str | bytes) -> None:
+        if isinstance(frame, str) and (op := json.loads(frame))["op"] == "advertise":
+            channels.update({c["topic"]: c for c in op["channels"]})
+
+    _read_until(ws, lambda: wanted <= set(channels), handle, deadline, between)
     return channels
 
 
@@ -58,17 +66,14 @@ def _received(ws: ClientConnection, subscriptions: dict[int, str], deadline: flo
     """Reads binary frames until one message of every subscription arrived; returns them decoded, by topic."""
     store = bag_typestore()
     got: dict[str, Any] = {}
-    while set(got) != set(subscriptions.values()):
-        assert time.monotonic() < deadline, f"no message in time on {set(subscriptions.values()) - set(got)}"
-        between()
-        try:
-            frame = ws.recv(timeout=0.2)
-        except TimeoutError:
-            continue
+
+    def handle(frame: str | bytes) -> None:
         if isinstance(frame, bytes) and frame[0] == MESSAGE_DATA:
             subscription, _log_time = struct.unpack_from("<IQ", frame, 1)
             topic = subscriptions[subscription]
             got[topic] = store.deserialize_cdr(frame[13:], topics.ALL_TOPICS[topic])
+
+    _read_until(ws, lambda: set(got) == set(subscriptions.values()), handle, deadline, between)
     return got
 
 

@@ -176,3 +176,16 @@ def test_frames_before_run_start_are_kept_and_written_first(tmp_path: Path) -> N
     recorder.on_run_end()
     stamps = [m.stamp_ns for m in iter_messages(tmp_path / "bag", [topics.JOINT_STATES])]
     assert stamps == [round(f.time_s * 1e9) for f in early] + [500_000_000]
+
+
+def test_the_older_layout_of_segment_folders_still_reads(tmp_path: Path) -> None:
+    import shutil
+
+    for index in range(2):  # each segment_NNNN/ of that layout was a complete single-file bag
+        _record(tmp_path / f"part{index}", RecorderConfig(segment_trials=0, segment_seconds=0.0), trials=2)
+        shutil.copytree(tmp_path / f"part{index}", tmp_path / "old" / f"segment_000{index}")
+    (tmp_path / "old" / "segment_0002").mkdir()  # the one a killed process left open
+    info = verify_bag(tmp_path / "old")
+    assert [s.path.name for s in info.segments] == ["segment_0000", "segment_0001"]
+    assert [p.name for p in info.incomplete] == ["segment_0002"]
+    assert info.topics[topics.TRIAL_END_TOPIC].count == 4
