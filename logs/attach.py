@@ -28,7 +28,7 @@ class CameraSource(Protocol):
 
 @runtime_checkable
 class HeadSource(Protocol):
-    """A world whose head the camera recording can aim (``twin.sim.embodied.EmbodiedWorld``'s PyBullet driver)."""
+    """A world with a driver: the camera recording aims the head when it is the in-process PyBullet twin's."""
 
     driver: Any
 
@@ -76,10 +76,13 @@ def attach_to_twin(recorder: BagRecorder, world: FrameSource,
     urdf = robot_description()
     recorder.use_simulated_clock(urdf, scene, robot_scene_update(urdf, resolve_package_uri))
     world.add_frame_listener(on_frame or recorder.on_frame, recorder.config.joint_rate_hz)
-    if recorder.config.camera_rate_hz > 0 and isinstance(world, CameraSource) and isinstance(world, HeadSource):
+    if camera and recorder.config.camera_rate_hz > 0 and isinstance(world, CameraSource) \
+            and isinstance(world, HeadSource):
+        from twin.sim.driver import PyBulletDriver
         from twin.sim.head import aim_head
 
-        aim_head(world.driver)
+        if isinstance(world.driver, PyBulletDriver):  # the twin in this process; never a served or real body
+            aim_head(world.driver)
     if camera and recorder.config.camera_rate_hz > 0 and isinstance(world, CameraSource):
         world.add_camera_listener(recorder.on_image, recorder.config.camera_rate_hz)
 
