@@ -28,8 +28,8 @@ TRANSIENT_LOCAL = 1
 VOLATILE = 2
 
 
-def _record(path: Path, storage: str = "mcap", version: int = 8) -> None:
-    recorder = BagRecorder(path, RecorderConfig(storage=storage, bag_version=version, segment_trials=0,
+def _record(path: Path, storage: str = "mcap", version: int = 8, split_trials: int = 0) -> None:
+    recorder = BagRecorder(path, RecorderConfig(storage=storage, bag_version=version, segment_trials=split_trials,
                                                 segment_seconds=0.0))
     recorder.use_simulated_clock(STAND_IN_URDF)
     recorder.on_run_start(run_start("twin"))
@@ -64,12 +64,15 @@ def _check_qos_list(profiles: object, yaml_ints: bool) -> list[dict[str, Any]]:
     return profiles
 
 
+@pytest.mark.parametrize("split_trials", [0, 1])
 @pytest.mark.parametrize("storage", ["mcap", "sqlite3"])
-def test_default_metadata_has_the_fields_and_types_humble_reads(tmp_path: Path, storage: str) -> None:
-    _record(tmp_path / "bag", storage)
+def test_default_metadata_has_the_fields_and_types_humble_reads(tmp_path: Path, storage: str,
+                                                                split_trials: int) -> None:
+    _record(tmp_path / "bag", storage, split_trials=split_trials)
     segment = tmp_path / "bag"
     meta = _metadata(segment)
     assert meta["version"] == 8
+    assert len(meta["relative_file_paths"]) == (2 if split_trials else 1)
     assert meta["storage_identifier"] == storage
     assert isinstance(meta["relative_file_paths"], list)
     assert all(isinstance(p, str) and (segment / p).is_file() for p in meta["relative_file_paths"])
