@@ -258,9 +258,16 @@ def _unit_info(unit: _Unit, foreign: bool) -> SegmentInfo:
     try:
         record = next((found for mcap in _storage_files(path) if mcap.suffix == ".mcap"
                        if (found := _mcap_metadata(mcap)) is not None), None)
-        custom = next((c for c in (record, custom, unit.custom_data) if c and "emdb.format" in c), None)
-        metadata = (RunMetadata.from_custom_data(custom, path) if custom is not None
-                    else _topic_metadata(reader, path, foreign))
+        # the file's own record, its folder's custom_data, its /emdb/run_metadata (each names the file's index),
+        # and last the bag's custom_data (index 0)
+        custom = next((c for c in (record, custom) if c and "emdb.format" in c), None)
+        root = unit.custom_data if unit.custom_data and "emdb.format" in unit.custom_data else None
+        if custom is not None:
+            metadata = RunMetadata.from_custom_data(custom, path)
+        else:
+            metadata = _topic_metadata(reader, path, foreign or root is not None)
+            if metadata.world == FOREIGN_WORLD and root is not None:
+                metadata = RunMetadata.from_custom_data(root, path)
         topic_infos = {name: TopicInfo(name, info.msgtype or "", info.msgcount)
                        for name, info in reader.topics.items()}
         count = reader.message_count

@@ -103,6 +103,7 @@ def test_run_command_records_a_bag_with_its_options(tmp_path: Path) -> None:
     info = verify_bag(tmp_path / "bag")
     assert [len(s.storage) for s in info.segments] == [1, 1, 1]
     assert all(p.suffix == ".db3" for s in info.segments for p in s.storage)
+    assert [s.metadata.segment for s in info.segments] == [0, 1, 2]  # from each file's /emdb/run_metadata
     assert info.topics[topics.TRIAL_END_TOPIC].count == result.trials == 5
     assert info.topics[topics.POLICY_TOPIC].count == result.iterations
     assert info.metadata.condition == "full" and info.metadata.seed == 2
