@@ -55,6 +55,7 @@ def test_plot_reads_trials_and_activations_from_the_bag(bag: Path, tmp_path: Pat
     image = matplotlib.image.imread(out)
     assert image.shape[0] > 500 and image.shape[1] > 500
     assert plot_bag(PlotConfig(bag)) == bag.parent / "run_bag_plot.png"
+    assert plot_bag(PlotConfig(bag / "run_bag_1.mcap")) == bag / "run_bag_1_plot.png"  # one file of it
 
 
 def test_plot_of_a_bag_without_trials_or_activations_is_an_error(tmp_path: Path) -> None:

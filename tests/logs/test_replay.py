@@ -99,6 +99,8 @@ def test_paced_replay_follows_the_recorded_timing(twin_bag: tuple[Path, tuple[st
     assert summary.frames_applied == FRAMES and summary.frames_rendered == 0
     # the fake clock never advances, so each frame asks to wait until its own stamp / 2 (the first is due now)
     assert requested == pytest.approx([k * PERIOD_S / 2.0 for k in range(1, FRAMES)])
+    [file] = path.glob("*.mcap")  # one file of the bag replays the same
+    assert replay_bag(ReplayConfig(file, speed=1000.0), sleep=lambda _: None).frames_applied == FRAMES
 
 
 def test_discrete_bag_cannot_be_replayed_and_bad_options_are_refused(tmp_path: Path) -> None:
