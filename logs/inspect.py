@@ -1,11 +1,12 @@
-"""A human-readable summary of a bag: segments, topics, counts, duration and the run's metadata."""
+"""A human-readable summary of a bag: files, topics, counts, duration and the run's metadata."""
 
 from __future__ import annotations
 
 import json
 
-from logs.bagmeta import CLOCK_SYNTHETIC
-from logs.reader import BagInfo
+from logs import topics
+from logs.bagmeta import CLOCK_SYNTHETIC, BagError
+from logs.reader import BagInfo, iter_messages
 
 
 def _size_bytes(info: BagInfo) -> int:
@@ -20,10 +21,10 @@ def describe_bag(info: BagInfo) -> str:
              else "simulated time of the physics twin")
     lines = [
         f"bag:       {info.path}",
-        f"segments:  {len(info.segments)} closed ({info.segments[0].path.name} .. {info.segments[-1].path.name})",
+        f"files:     {len(info.segments)} closed ({info.segments[0].path.name} .. {info.segments[-1].path.name})",
     ]
     if info.incomplete:
-        lines.append(f"           {len(info.incomplete)} never closed, not read: "
+        lines.append(f"           {len(info.incomplete)} never closed (a killed process's open file), not read: "
                      + ", ".join(p.name for p in info.incomplete))
     lines += [
         f"storage:   {', '.join(storages)}, {_size_bytes(info) / 1e6:.3f} MB",
@@ -43,3 +44,14 @@ def describe_bag(info: BagInfo) -> str:
     lines.append("config:")
     lines += ["  " + line for line in json.dumps(meta.config, indent=2, sort_keys=True).splitlines()]
     return "\n".join(lines)
+
+
+def robot_description_of(info: BagInfo) -> str:
+    """Returns the URDF of the bag's first ``/robot_description`` message.
+
+    Raises:
+        BagError: the bag has no ``/robot_description`` (a discrete-world run).
+    """
+    for message in iter_messages(info, [topics.ROBOT_DESCRIPTION]):
+        return str(message.msg.data)
+    raise BagError(f"{info.path}: no /robot_description topic (only twin runs record the robot)")

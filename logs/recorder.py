@@ -1,13 +1,17 @@
-"""The bag recorder: an observer of runs (and of the twin's physics frames) that writes a segmented ROS 2 bag.
+"""The bag recorder: an observer of runs (and of the twin's physics frames) that writes one split ROS 2 bag.
 
-Layout: ``<bag>/segment_0000/``, ``<bag>/segment_0001/``, ... each a complete rosbag2 folder (metadata version 8 by
-default, which ROS 2 Humble and later read; 9 on request) with its own ``metadata.yaml`` (run metadata in
-``custom_data``, in an MCAP Metadata record ``emdb.run`` and on the latched ``/emdb/run_metadata`` topic, see
-:mod:`logs.bagmeta`), so every closed segment reads back on its own. A new segment starts after every ``segment_trials``
-trials or ``segment_seconds`` of bag time, whichever comes first; a process killed mid-run loses only the open segment
-(rosbags writes ``metadata.yaml`` and the MCAP summary on close). Each segment starts with ``/robot_description``,
-``/tf_static`` and the run metadata (offered transient local, depth 1) and a full ``/scene/markers`` array, so it is
-self-contained in ROS 2 viewers.
+Layout (:mod:`logs.bagfolder`): ``<bag>/<name>_0.mcap``, ``<bag>/<name>_1.mcap``, ... and one ``<bag>/metadata.yaml``
+(metadata version 8 by default, which ROS 2 Humble and later read; 9 on request) listing every closed file, as
+rosbag2 splits a bag, so ``ros2 bag info/play <bag>`` take the whole run. A new file starts after every
+``segment_trials`` trials or ``segment_seconds`` of bag time, whichever comes first. The open file is written into a
+staging folder ``<bag>/<name>_<i>/``; when it closes (rosbags writes its MCAP summary then) it moves into the bag and
+``metadata.yaml`` is rewritten atomically, so a process killed mid-run loses only the open file. The run metadata is
+in ``custom_data``, in each file's MCAP Metadata record ``emdb.run`` and on the latched ``/emdb/run_metadata`` topic
+(see :mod:`logs.bagmeta`). Each file starts with ``/robot_description``, ``/tf_static`` and the run metadata
+(offered transient local, depth 1) and the full scene (``/scene/markers``, and the same as ``foxglove_msgs/SceneUpdate``
+on ``/scene/entities``), so every file also reads on its own. The robot with its meshes embedded (``/scene/robot``,
+:mod:`logs.scene_update`, several MB) is written once per bag, at the start of the first file (of every file with
+``robot_model_every_file``).
 
 TF (as ``robot_state_publisher`` would publish it from the URDF on ``/robot_description``): ``world -> base_footprint``,
 every moving joint parent -> child, fruits and the scale on ``/tf``; every fixed joint and the fixtures that never move
@@ -18,14 +22,17 @@ last frame before them); on the discrete world, iteration ``k`` is stamped ``k *
 and runs record only the cognitive topics.
 
 The recorder never changes the run: it reads records, copies what it writes, draws no random numbers and keeps no
-reference to the run's arrays. Physics frames that arrive before ``on_run_start`` (the world's first reset happens
-before the runner announces the run) are held, as built messages, and written when the run starts; other events before
-``on_run_start`` and all events after ``close`` are ignored.
+reference to the run's arrays (``logs.attach`` tilts the twin's head to the table before a run that records the
+camera; that is the one change recording makes). Physics frames that arrive before ``on_run_start`` (the world's first
+reset happens before the runner announces the run) are held, as built messages, and written when the run starts; other
+events before ``on_run_start`` and all events after ``close`` are ignored. Every message written is also handed to the
+optional ``sink`` (the live view, :mod:`logs.live`) as its topic, type, stamp and CDR bytes.
 """
 
 from __future__ import annotations
 
 import signal
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Final
@@ -35,11 +42,13 @@ from rosbags.rosbag2 import CompressionFormat, CompressionMode, StoragePlugin, W
 from rosbags.rosbag2.errors import WriterError
 
 from logs import messages, topics
+from logs.bagfolder import file_stem, merge_infos, publish_file, write_info
 from logs.bagmeta import CLOCK_SIMULATED, CLOCK_SYNTHETIC, BagError, RunMetadata
 from logs.errors import LogsConfigError, check_flag, check_int, check_number
 from logs.markers import SceneMarkers, SceneModel
 from logs.mcap_metadata import add_metadata
 from logs.messages import FrameLike
+from logs.scene_update import scene_update_from_markers
 from logs.types import bag_typestore
 from twin.sim.tftree import TfTree
 
@@ -50,6 +59,7 @@ if TYPE_CHECKING:
     from twin.sim.camera import CameraImage
 
 STORAGES: Final[dict[str, StoragePlugin]] = {"mcap": StoragePlugin.MCAP, "sqlite3": StoragePlugin.SQLITE3}
+#: Folder prefix of the segments of the older layout (one complete bag per ``segment_NNNN/``), still read.
 SEGMENT_PREFIX: Final[str] = "segment_"
 #: Most physics frames held before ``on_run_start`` (older ones are dropped beyond this).
 MAX_EARLY_FRAMES: Final[int] = 10_000
@@ -71,11 +81,6 @@ def offered_qos(latched: bool) -> Qos:
                liveliness_lease_duration=_INFINITE, avoid_ros_namespace_conventions=False)
 
 
-def segment_name(index: int) -> str:
-    """Returns the folder name of segment ``index`` (``segment_0000``)."""
-    return f"{SEGMENT_PREFIX}{index:04d}"
-
-
 @dataclass(frozen=True)
 class RecorderConfig:
     """How a run is recorded.
@@ -94,6 +99,8 @@ class RecorderConfig:
             of TinyRenderer time on this 2-core machine (docs/benchmarks.md).
         marker_period_s: ``/scene/markers`` is repeated in full at least this often (bag time), besides every
             change of the scene.
+        robot_model_every_file: write ``/scene/robot`` (the meshes: 7.9 MB of CDR, 2.8 MB compressed) at the start
+            of every file instead of the first only.
     """
 
     storage: str = "mcap"
@@ -105,6 +112,7 @@ class RecorderConfig:
     bag_version: int = 8
     camera_rate_hz: float = 0.1
     marker_period_s: float = 10.0
+    robot_model_every_file: bool = False
 
     def __post_init__(self) -> None:
         if self.storage not in STORAGES:
@@ -115,40 +123,51 @@ class RecorderConfig:
         check_number("bag.camera_rate_hz", self.camera_rate_hz, 0, finite=True)
         check_number("bag.marker_period_s", self.marker_period_s, 0, low_open=True, finite=True)
         check_flag("bag.compress", self.compress)
+        check_flag("bag.robot_model_every_file", self.robot_model_every_file)
         check_int("bag.segment_trials", self.segment_trials, 0)
         check_number("bag.segment_seconds", self.segment_seconds, 0, finite=False)
         for name in ("joint_rate_hz", "iteration_period_s"):
             check_number(f"bag.{name}", getattr(self, name), 0, low_open=True, finite=False)
 
 
-class _Segment:
-    """One open rosbag2 folder and its connections (opened on the first message it receives)."""
+#: Receives every message the recorder writes: topic, message type, stamp (ns) and its CDR bytes.
+MessageSink = Callable[[str, str, int, bytes], None]
 
-    def __init__(self, path: Path, config: RecorderConfig) -> None:
+
+class _Segment:
+    """The open file of the bag: a single-file rosbag2 bag in its staging folder, and its connections (with no
+    path, a file that is not written: the live view without a bag)."""
+
+    def __init__(self, path: Path | None, config: RecorderConfig) -> None:
         self.path = path
-        self.writer = Writer(path, version=config.bag_version,  # type: ignore[arg-type]
-                             storage_plugin=STORAGES[config.storage])
-        if config.storage == "mcap" and config.compress:
-            self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
-        self.writer.open()
+        self.writer: Writer | None = None
+        if path is not None:
+            self.writer = Writer(path, version=config.bag_version,  # type: ignore[arg-type]
+                                 storage_plugin=STORAGES[config.storage])
+            if config.storage == "mcap" and config.compress:
+                self.writer.set_compression(CompressionMode.STORAGE, CompressionFormat.ZSTD)
+            self.writer.open()
         self.connections: dict[str, Connection] = {}
         self.trials = 0
         self.start_ns: int | None = None
         self.has_static = False
 
-    def write(self, topic: str, stamp_ns: int, msg: Any) -> None:
-        msgtype = topics.ALL_TOPICS[topic]
-        store = bag_typestore()
-        conn = self.connections.get(topic)
-        if conn is None:
-            conn = self.writer.add_connection(topic, msgtype, typestore=store,
-                                              offered_qos_profiles=[offered_qos(topic in topics.LATCHED_TOPICS)])
-            self.connections[topic] = conn
+    def write(self, topic: str, stamp_ns: int, raw: bytes) -> None:
         if self.start_ns is None:
             self.start_ns = stamp_ns
-        self.writer.write(conn, stamp_ns, store.serialize_cdr(msg, msgtype))
+        if self.writer is None:
+            return
+        msgtype = topics.ALL_TOPICS[topic]
+        conn = self.connections.get(topic)
+        if conn is None:
+            conn = self.writer.add_connection(topic, msgtype, typestore=bag_typestore(),
+                                              offered_qos_profiles=[offered_qos(topic in topics.LATCHED_TOPICS)])
+            self.connections[topic] = conn
+        self.writer.write(conn, stamp_ns, raw)
 
     def close(self, metadata: RunMetadata) -> None:
+        if self.writer is None or self.path is None:
+            return
         data = metadata.to_custom_data()
         for key, value in data.items():
             self.writer.set_custom_data(key, value)
@@ -158,20 +177,24 @@ class _Segment:
 
 
 class BagRecorder:
-    """Writes a run to a segmented ROS 2 bag; implements ``architecture.events.RunObserver``.
+    """Writes a run to one split ROS 2 bag; implements ``architecture.events.RunObserver``.
 
     Args:
-        path: the bag folder to create (must not exist, or be an empty folder).
-        config: storage, compression, segmentation and rates.
+        path: the bag folder to create (must not exist, or be an empty folder); None: write no bag, only hand the
+            messages to ``sink`` (files still "split", so latched messages are repeated at each file start).
+        config: storage, compression, splitting and rates.
+        sink: also called with every message written (topic, type, stamp, CDR bytes); None: none.
 
     Raises:
         BagError: ``path`` exists and is not an empty folder.
     """
 
-    def __init__(self, path: Path | str, config: RecorderConfig | None = None) -> None:
-        self.path = Path(path)
+    def __init__(self, path: Path | str | None, config: RecorderConfig | None = None,
+                 sink: MessageSink | None = None) -> None:
+        self.path = None if path is None else Path(path)
+        self.sink = sink
         self.config = config or RecorderConfig()
-        if self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
+        if self.path is not None and self.path.exists() and (not self.path.is_dir() or any(self.path.iterdir())):
             raise BagError(f"{self.path}: exists already and is not an empty folder; not overwriting")
         self._metadata: RunMetadata | None = None
         self._segment: _Segment | None = None
@@ -187,23 +210,30 @@ class BagRecorder:
         self._tree_links: frozenset[str] = frozenset()
         self._tf_static: Any | None = None
         self._markers: SceneMarkers | None = None
+        self._robot_model: Any | None = None
         self._orders: dict[str, list[str]] = {}
+        self._file_infos: list[dict[str, Any]] = []
+        #: The storage files closed so far (each listed in ``<bag>/metadata.yaml``), in order.
         self.closed_segments: list[Path] = []
         self.message_count = 0
 
     # ----------------------------------------------------------------- twin hooks
-    def use_simulated_clock(self, robot_description: str, scene: SceneModel | None = None) -> None:
+    def use_simulated_clock(self, robot_description: str, scene: SceneModel | None = None,
+                            robot_model: Any | None = None) -> None:
         """Switches to the twin's clock (frame simulation time) and records the robot and the scene.
 
         Args:
             robot_description: the URDF for ``/robot_description``; its joints give ``/tf`` and ``/tf_static``.
-            scene: fixture and fruit models for ``/scene/markers`` (None: no markers).
+            scene: fixture and fruit models for ``/scene/markers`` and ``/scene/entities`` (None: neither).
+            robot_model: the robot's ``SceneUpdate`` for ``/scene/robot``
+                (:func:`logs.scene_update.robot_scene_update`; None: not written).
         """
         self._clock_kind = CLOCK_SIMULATED
         self._robot_description = robot_description
         self._tree = TfTree.from_urdf(robot_description)
         self._tree_links = frozenset({self._tree.root} | {j.child for j in self._tree.joints})
         self._markers = None if scene is None else SceneMarkers(scene, self.config.marker_period_s)
+        self._robot_model = robot_model
 
     def on_frame(self, frame: FrameLike) -> None:
         """Physics-frame listener: writes ``/clock``, ``/joint_states``, ``/tf`` and (when due) ``/scene/markers``
@@ -261,6 +291,7 @@ class BagRecorder:
             markers = self._markers.update(frame, stamp)
             if markers is not None:
                 batch.append((topics.SCENE_MARKERS, markers))
+                batch.append((topics.SCENE_ENTITIES, scene_update_from_markers(markers, stamp)))
         return batch
 
     # ----------------------------------------------------------------- RunObserver
@@ -373,18 +404,27 @@ class BagRecorder:
             if topic == topics.TF_STATIC:
                 return  # the opening of the segment wrote it
         assert self._segment is not None
-        self._segment.write(topic, self._clock_ns, msg)
+        self._put(topic, msg)
         if topic == topics.TF_STATIC:
             self._segment.has_static = True
+
+    def _put(self, topic: str, msg: Any) -> None:
+        assert self._segment is not None
+        msgtype = topics.ALL_TOPICS[topic]
+        raw = bytes(bag_typestore().serialize_cdr(msg, msgtype))
+        self._segment.write(topic, self._clock_ns, raw)
         self.message_count += 1
+        if self.sink is not None:
+            self.sink(topic, msgtype, self._clock_ns, raw)
 
     def _open_segment(self) -> None:
-        path = self.path / segment_name(self._segment_index)
-        self.path.mkdir(parents=True, exist_ok=True)
+        path = None if self.path is None else self.path / file_stem(self.path, self._segment_index)
+        if self.path is not None:
+            self.path.mkdir(parents=True, exist_ok=True)
         try:
             self._segment = _Segment(path, self.config)
         except WriterError as err:
-            raise BagError(f"{path}: cannot create the segment: {err}") from err
+            raise BagError(f"{path}: cannot create the bag file: {err}") from err
         opening = []
         if self._metadata is not None:
             meta = RunMetadata(**{**self._metadata.__dict__, "segment": self._segment_index})
@@ -393,11 +433,12 @@ class BagRecorder:
             opening.append((topics.ROBOT_DESCRIPTION, messages.string_msg(self._robot_description)))
         if self._tf_static is not None:
             opening.append((topics.TF_STATIC, self._tf_static))
+        if self._robot_model is not None and (self._segment_index == 0 or self.config.robot_model_every_file):
+            opening.append((topics.ROBOT_MODEL, self._robot_model))
         if self._markers is not None:
             self._markers.restart()
         for topic, msg in opening:
-            self._segment.write(topic, self._clock_ns, msg)
-            self.message_count += 1
+            self._put(topic, msg)
         self._segment.has_static = self._tf_static is not None
 
     def _close_segment(self) -> None:
@@ -408,8 +449,17 @@ class BagRecorder:
         try:
             segment.close(meta)
         except (WriterError, OSError) as err:
-            raise BagError(f"{segment.path}: cannot close the segment: {err}") from err
-        self.closed_segments.append(segment.path)
+            raise BagError(f"{segment.path}: cannot close the bag file: {err}") from err
+        if segment.path is None or self.path is None:
+            self._segment_index += 1
+            return
+        info = publish_file(segment.path, self.path)
+        self._file_infos.append(info)
+        try:
+            write_info(self.path, merge_infos(self._file_infos, self._metadata.to_custom_data()))
+        except OSError as err:
+            raise BagError(f"{self.path}: cannot write metadata.yaml: {err}") from err
+        self.closed_segments.append(self.path / info["relative_file_paths"][0])
         self._segment_index += 1
 
     def _rotate_if_due(self, trial_ended: bool) -> None:

@@ -31,7 +31,7 @@ def test_inspect_prints_topics_counts_duration_and_metadata(bag: Path, capsys: p
     assert main(["inspect", str(bag)]) == 0
     out = capsys.readouterr().out
     assert out.strip() == describe_bag(open_bag(bag))
-    assert "segments:  3 closed" in out
+    assert "files:     3 closed (run_bag_0.mcap .. run_bag_2.mcap)" in out
     assert "seed=7" in out and "world=discrete" in out
     assert "29.000 s of bag time" in out  # iterations 1..30 on the 1 s synthetic clock
     policy_line = next(line for line in out.splitlines() if "/executed_policy" in line)
@@ -55,6 +55,7 @@ def test_plot_reads_trials_and_activations_from_the_bag(bag: Path, tmp_path: Pat
     image = matplotlib.image.imread(out)
     assert image.shape[0] > 500 and image.shape[1] > 500
     assert plot_bag(PlotConfig(bag)) == bag.parent / "run_bag_plot.png"
+    assert plot_bag(PlotConfig(bag / "run_bag_1.mcap")) == bag / "run_bag_1_plot.png"  # one file of it
 
 
 def test_plot_of_a_bag_without_trials_or_activations_is_an_error(tmp_path: Path) -> None:
@@ -67,3 +68,18 @@ def test_plot_of_a_bag_without_trials_or_activations_is_an_error(tmp_path: Path)
     recorder.on_run_end()
     with pytest.raises(BagError, match="nothing to plot"):
         plot_bag(PlotConfig(tmp_path / "bag"))
+
+
+def test_inspect_writes_the_robot_description_for_ros1_rviz(tmp_path: Path, bag: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    twin_bag = tmp_path / "twin_bag"
+    recorder = BagRecorder(twin_bag, RecorderConfig(segment_trials=0))
+    recorder.use_simulated_clock(STAND_IN_URDF)
+    recorder.on_run_start(run_start("twin"))
+    for event in run_events(2, trials=1, iterations_per_trial=2, frames_per_iteration=1):
+        feed(recorder, event)
+    recorder.on_run_end()
+    assert main(["inspect", str(twin_bag / "twin_bag_0.mcap"), "--urdf", str(tmp_path / "robot.urdf")]) == 0
+    assert (tmp_path / "robot.urdf").read_text(encoding="utf-8") == STAND_IN_URDF
+    assert main(["inspect", str(bag), "--urdf", str(tmp_path / "none.urdf")]) == 1
+    assert "no /robot_description topic" in capsys.readouterr().err
