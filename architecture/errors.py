@@ -17,3 +17,7 @@ class ClassifierConfigError(ArchitectureConfigError):
 
 class RunFolderMissingError(ArchitectureError, FileNotFoundError):
     """A run folder (or the checkpoint inside it) that should exist does not."""
+
+
+class RunFolderExistsError(ArchitectureError, FileExistsError):
+    """A new run was asked into a folder that already holds a run (resume it, or start anew on purpose)."""

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import shutil
 import signal
 import threading
 from collections.abc import Callable, Iterator, Sequence
@@ -34,11 +35,11 @@ from architecture.checkpoint import (
 from architecture.classifier import ClassifierConfig
 from architecture.config import ConditionConfig, builtin_condition
 from architecture.drives import Drive
-from architecture.errors import ArchitectureConfigError, RunFolderMissingError
+from architecture.errors import ArchitectureConfigError, ArchitectureError, RunFolderExistsError, RunFolderMissingError
 from architecture.events import IterationRecord, RunObserver, RunStart, TrialRecord
 from architecture.goals import Goal
 from architecture.nodes import CNode, PNode, Policy
-from architecture.numeric_provenance import record_resume, record_start
+from architecture.numeric_provenance import PROVENANCE_FILE, record_resume, record_start
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
 from architecture.run_files import (
     CHECKPOINT_FILE,
@@ -350,8 +351,48 @@ def _continue_from(config: RunConfig, agent: Agent, world: WorldLike) -> RunConf
     return dataclasses.replace(config, start_iteration=agent.iteration)
 
 
+#: The files a run writes into its folder (``docs/contracts.md``, "Run folder"); ``--overwrite`` deletes these.
+RUN_FOLDER_FILES = (CONFIG_FILE, TRIALS_FILE, ITERATIONS_FILE, EVENTS_FILE, MEMORY_SNAPSHOT_FILE, DONE_FILE,
+                    PROVENANCE_FILE)
+
+
+def holds_run(run_dir: Path) -> bool:
+    """True when ``run_dir`` holds a run worth keeping: a checkpoint (resumable or finished) or ``DONE``.
+
+    A folder a run was started in but killed before its first checkpoint holds nothing to resume and is not one.
+    """
+    return has_checkpoint(run_dir / MEMORY_DIR) or (run_dir / DONE_FILE).is_file() \
+        or (run_dir / MEMORY_DIR).is_dir() and any((run_dir / MEMORY_DIR).glob("checkpoint-*.json"))
+
+
+def _describe_run(run_dir: Path) -> str:
+    """``"finished, 120 trials"`` / ``"stopped at trial 37"`` for the refusal message (best effort)."""
+    try:
+        trials = int(read_loop(run_dir / MEMORY_DIR)["agent"]["trial"])
+    except (ArchitectureError, OSError, ValueError, KeyError, TypeError):
+        return "finished" if (run_dir / DONE_FILE).is_file() else "stopped"
+    return f"finished, {trials} trials" if (run_dir / DONE_FILE).is_file() else f"stopped at trial {trials}"
+
+
+def refuse_existing_run(run_dir: Path) -> None:
+    """Raises :class:`RunFolderExistsError` when ``run_dir`` holds a run (:func:`holds_run`)."""
+    if holds_run(run_dir):
+        raise RunFolderExistsError(
+            f"out={str(run_dir)!r}: already holds a run ({_describe_run(run_dir)}); continue it with "
+            f"--resume {run_dir}, or start it anew with --overwrite (deletes that run's files)")
+
+
+def clear_run_folder(run_dir: Path) -> None:
+    """Deletes the files a run wrote into ``run_dir`` (:data:`RUN_FOLDER_FILES` and ``memory/``), nothing else."""
+    for name in RUN_FOLDER_FILES:
+        (run_dir / name).unlink(missing_ok=True)
+    if (run_dir / MEMORY_DIR).is_dir():
+        shutil.rmtree(run_dir / MEMORY_DIR)
+
+
 def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = (), *,
-        rng: np.random.Generator | None = None, progress: ProgressCallback | None = None) -> RunResult:
+        rng: np.random.Generator | None = None, progress: ProgressCallback | None = None,
+        overwrite: bool = False) -> RunResult:
     """Runs ``config`` on ``world`` from a fresh (or transferred, ``memory_from``) memory.
 
     A transferred memory continues at its iteration count and curriculum stage (``config.json`` records it as
@@ -363,7 +404,15 @@ def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = 
         observers: receive copies of every step; they never change the run.
         rng: the run's generator (``run_rng(config.seed)``); made from the seed when omitted.
         progress: called with (trials done, trial target) at the start and after every trial end.
+        overwrite: delete a run already in the run folder (:func:`clear_run_folder`) instead of refusing.
+
+    Raises:
+        RunFolderExistsError: the run folder holds a run (:func:`holds_run`) and ``overwrite`` is off.
     """
+    if overwrite:
+        clear_run_folder(config.run_dir)
+    else:
+        refuse_existing_run(config.run_dir)
     rng = rng if rng is not None else run_rng(config.seed)
     agent = _make_agent(config, rng)
     if config.memory_from:

@@ -14,7 +14,7 @@ from architecture.run import RunResult
 from twin.cli.progress import Progress
 from twin.env.factory import WORLD_NAMES
 from twin.experiment.run_folder import read_trials
-from twin.experiment.runs import RunSpec, execute_run
+from twin.experiment.runs import RunSpec, check_resume_flags, execute_run
 from twin.world.base import World
 from twin.world.config import LAYOUT_NAMES
 
@@ -26,8 +26,8 @@ class RunCommandConfig:
     """Arguments of ``emdb run``: the run's fields (see :class:`twin.experiment.runs.RunSpec`) and the CLI's own.
 
     Attributes:
-        condition, seed, trials, out, resume, world, max_iterations, memory, extend, layout, restart_curriculum:
-            as :class:`RunSpec`.
+        condition, seed, trials, out, resume, world, max_iterations, memory, extend, layout, restart_curriculum,
+            overwrite: as :class:`RunSpec`.
         progress: show progress (a bar on a terminal, sparse lines otherwise).
         bag: record the run as a ROS 2 bag in this folder ("" = no bag; see ``logs.recorder``).
         bag_storage: bag storage, ``mcap`` (zstd chunks) or ``sqlite3``.
@@ -56,13 +56,15 @@ class RunCommandConfig:
     bag_version: int = 8
     camera_rate_hz: float = 0.1
     robot: str = ""
+    overwrite: bool = False
 
     @property
     def spec(self) -> RunSpec:
         """The run itself (validated when built)."""
         return RunSpec(condition=self.condition, seed=self.seed, trials=self.trials, out=self.out,
                        resume=self.resume, world=self.world, max_iterations=self.max_iterations, memory=self.memory,
-                       extend=self.extend, layout=self.layout, restart_curriculum=self.restart_curriculum)
+                       extend=self.extend, layout=self.layout, restart_curriculum=self.restart_curriculum,
+                       overwrite=self.overwrite)
 
     def __post_init__(self) -> None:
         _ = self.spec
@@ -103,14 +105,32 @@ def run_command(config: RunCommandConfig) -> RunResult:
         return execute_run(spec, _observers_for(config), progress.update)
 
 
+#: The flags of a new run that a resume takes from the run folder instead (each defaults to None when not given).
+RUN_FLAGS = ("condition", "seed", "out", "world", "layout", "memory", "max_iterations")
+
+
 def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
-    """Converts the parsed arguments into a :class:`RunCommandConfig`."""
+    """Converts the parsed arguments into a :class:`RunCommandConfig`.
+
+    Raises:
+        ConfigError: with ``--resume``, a run flag (``--condition``, ``--seed``, ...) that conflicts with the run.
+    """
+    defaults = RunCommandConfig()
+    given = {name: getattr(args, name) for name in RUN_FLAGS if getattr(args, name) is not None}
+    if args.restart_curriculum:
+        given["restart_curriculum"] = True
+    if args.overwrite:
+        given["overwrite"] = True
+    if args.resume:
+        check_resume_flags(args.resume, given)
+    values = {name: given.get(name, getattr(defaults, name)) for name in RUN_FLAGS}
     trials = args.trials if args.trials is not None else RunSpec().trials
-    return RunCommandConfig(condition=args.condition, seed=args.seed, trials=trials, out=args.out or "",
-                            resume=args.resume or "", world="twin" if args.robot else args.world,
-                            max_iterations=args.max_iterations,
-                            memory=args.memory or "", extend=bool(args.resume) and args.trials is not None,
-                            layout=args.layout or "", restart_curriculum=args.restart_curriculum,
+    return RunCommandConfig(condition=values["condition"], seed=values["seed"], trials=trials, out=values["out"],
+                            resume=args.resume or "", world="twin" if args.robot else values["world"],
+                            max_iterations=values["max_iterations"],
+                            memory=values["memory"], extend=bool(args.resume) and args.trials is not None,
+                            layout=values["layout"], restart_curriculum=args.restart_curriculum,
+                            overwrite=args.overwrite,
                             progress=args.progress, bag=args.bag or "", bag_storage=args.bag_storage,
                             bag_segment_trials=args.bag_segment_trials, bag_version=args.bag_version,
                             camera_rate_hz=args.camera_rate, robot=args.robot or "")
@@ -145,17 +165,22 @@ def register(subparsers: Any) -> None:
         description="Runs one condition until --trials trials, writing a run folder (config.json, trials.csv, "
                     "iterations.csv, memory.json, events.jsonl, memory/). Ctrl-C checkpoints; --resume continues "
                     "(with --trials N above the run's target it extends the run).")
-    parser.add_argument("--condition", default=defaults.condition,
-                        help=f"{', '.join(CONDITION_NAMES)} or a condition TOML file (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=defaults.seed, help="run seed (default: %(default)s)")
+    parser.add_argument("--condition", default=None,
+                        help=f"{', '.join(CONDITION_NAMES)} or a condition TOML file (default: {defaults.condition})")
+    parser.add_argument("--seed", type=int, default=None, help=f"run seed (default: {defaults.seed})")
     parser.add_argument("--trials", type=int, default=None,
                         help=f"trial target (default: {defaults.trials}; with --resume: the run's own)")
-    parser.add_argument("--out", default="", help="run folder (default: runs/<condition>_seed<N>)")
-    parser.add_argument("--resume", default="", metavar="RUN_DIR", help="continue the run in RUN_DIR")
-    parser.add_argument("--world", choices=WORLD_NAMES, default=defaults.world,
-                        help="world (default: %(default)s)")
+    parser.add_argument("--out", default=None,
+                        help="run folder (default: runs/<condition>_seed<N>); one that holds a run is refused")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="start anew in --out even when it holds a run (that run's files are deleted)")
+    parser.add_argument("--resume", default="", metavar="RUN_DIR",
+                        help="continue the run in RUN_DIR (as it was made: --condition, --seed, ... that differ "
+                             "from the run's are refused)")
+    parser.add_argument("--world", choices=WORLD_NAMES, default=None,
+                        help=f"world (default: {defaults.world})")
     parser.add_argument("--max-iterations", type=int, default=None, help="iteration cap (default: none)")
-    parser.add_argument("--memory", default="", metavar="DIR",
+    parser.add_argument("--memory", default=None, metavar="DIR",
                         help="start from the memory/ folder DIR (or a run folder) on this world; the run "
                              "continues at the memory's iteration count and curriculum stage, trials counted afresh")
     parser.add_argument("--restart-curriculum", action="store_true",

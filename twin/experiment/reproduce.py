@@ -18,6 +18,8 @@ from typing import TYPE_CHECKING
 
 from architecture.classifier import DEFAULT_TRAINING_KERNEL, TRAINING_KERNELS
 from architecture.perceptual_class import PerceptualClassConfig
+from architecture.run import read_run_config
+from architecture.run_files import CONFIG_FILE
 from twin.errors import CHECKS, ConfigError, TwinError, check_int
 from twin.experiment.executor import ExecutorConfig, pending, run_tasks
 from twin.experiment.report import CONDITION_ORDER, AnalysisConfig
@@ -123,6 +125,27 @@ def plan_runs(config: ReproduceConfig) -> list[RunSpec]:
             for condition in config.conditions for seed in range(config.seeds)]
 
 
+def check_run_folders(specs: Sequence[RunSpec]) -> None:
+    """Refuses run folders made with another condition, seed or trial target (a reused ``--out``).
+
+    Such a folder would otherwise be resumed to its own target, or skipped as done, and analysed as this
+    reproduction's run.
+
+    Raises:
+        ReproductionError: naming the first mismatching folder, the saved and the planned value.
+    """
+    for spec in specs:
+        if not (spec.run_dir / CONFIG_FILE).is_file():
+            continue
+        saved = read_run_config(spec.run_dir)
+        planned = {"condition": spec.condition, "seed": spec.seed, "trials": spec.trials}
+        found = {"condition": saved.get("condition"), "seed": saved.get("seed"), "trials": saved.get("trials")}
+        for key, value in planned.items():
+            if found[key] != value:
+                raise ReproductionError(f"{spec.run_dir}: made with {key}={found[key]!r}, this reproduction has "
+                                        f"{key}={value!r}; use another --out (or the same settings)")
+
+
 def pending_runs(specs: Sequence[RunSpec]) -> list[RunSpec]:
     """The runs whose folder has no ``DONE`` marker (new or interrupted runs)."""
     return pending(specs)
@@ -150,6 +173,7 @@ def reproduce(config: ReproduceConfig, run_function: RunFunction = execute_run,
     from twin.experiment.analysis import analyse  # matplotlib loads only when a reproduction runs
 
     specs = plan_runs(config)
+    check_run_folders(specs)
     config.runs_dir.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     failures = run_all(specs, config.worker_count, run_function, progress=progress, ray_address=config.ray_address)

@@ -9,16 +9,26 @@ from __future__ import annotations
 
 import dataclasses
 import logging
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from architecture.config import CONDITION_NAMES, ConditionConfig, builtin_condition, load_condition_tables
 from architecture.events import RunObserver
 from architecture.perceptual_class import PerceptualClassConfig
-from architecture.run import ProgressCallback, RunConfig, RunResult, read_run_config, resume, run, run_rng
+from architecture.run import (
+    ProgressCallback,
+    RunConfig,
+    RunResult,
+    read_run_config,
+    refuse_existing_run,
+    resume,
+    run,
+    run_rng,
+)
 from architecture.run_files import CONFIG_FILE, DONE_FILE, MEMORY_DIR, has_checkpoint
 from twin.env.factory import WORLD_NAMES, make_world, resolve_layout
 from twin.errors import ConfigError, check_int
@@ -53,6 +63,8 @@ class RunSpec:
         layout: the world's layout, ``reference`` or ``twin`` ("" = the condition file's ``[world]`` choice, else
             the world's own: reference for ``discrete``, twin for the twins).
         restart_curriculum: with ``memory``, start the curriculum (iteration count) over on purpose.
+        overwrite: start anew in ``out`` even when it holds a run (its files are deleted); without it such a
+            folder is refused.
     """
 
     condition: str = "full"
@@ -68,8 +80,12 @@ class RunSpec:
     perceptual_class: PerceptualClassConfig | None = None
     layout: str = ""
     restart_curriculum: bool = False
+    overwrite: bool = False
 
     def __post_init__(self) -> None:
+        if self.overwrite and self.resume:
+            raise ConfigError("overwrite with resume: --overwrite starts a run anew, --resume continues one; "
+                              "give one of them")
         if self.world not in WORLD_NAMES:
             raise ConfigError(f"world={self.world!r}: unknown world; allowed: {', '.join(WORLD_NAMES)}")
         if self.layout not in ("", *LAYOUT_NAMES):
@@ -159,7 +175,10 @@ def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
 
     Raises:
         RunFolderMissingError: ``spec.resume`` names no run folder with a checkpoint.
+        RunFolderExistsError: ``spec.out`` already holds a run and ``spec.overwrite`` is off.
     """
+    if spec.out and not spec.resume and not spec.overwrite:  # before the world is built (run() checks again)
+        refuse_existing_run(Path(spec.out))
     if spec.resume:
         saved = read_run_config(spec.resume)
         rng = run_rng(int(saved["seed"]))
@@ -190,7 +209,7 @@ def execute_run(spec: RunSpec, observers_for: ObserverFactory | None = None,
     world = world_maker(spec.world, world_config, rng)
     try:
         observers = observers_for(world) if observers_for else ()
-        return run(run_config, world, observers, rng=rng, progress=progress)
+        return run(run_config, world, observers, rng=rng, progress=progress, overwrite=spec.overwrite)
     finally:
         world.close()
 
@@ -213,3 +232,42 @@ def run_one(condition: str | ConditionConfig, seed: int, trials: int, run_dir: P
     spec = RunSpec(condition=name, seed=seed, trials=trials, out=str(run_dir), resume=resume_dir, world=world,
                    condition_config=config, perceptual_class=perceptual_class)
     return execute_run(spec).done
+
+
+def check_resume_flags(resume_dir: str, given: Mapping[str, Any]) -> None:
+    """Refuses flags given with a resume that conflict with the run being resumed.
+
+    A resume continues a run as it was made, so a flag that names another value than the saved one (the
+    condition, the seed, the world, ...) is an error, not something to ignore. ``given`` holds only the flags the
+    user gave, by field name (``condition``, ``seed``, ``world``, ``layout``, ``memory``, ``max_iterations``,
+    ``restart_curriculum``, ``out``, ``overwrite``).
+
+    Raises:
+        ConfigError: naming the flag, its value and the run's own value.
+        RunFolderMissingError: ``resume_dir`` is not a run folder.
+    """
+    saved = read_run_config(resume_dir)
+    world_config = WorldConfig.from_dict(saved.get("world_config") or {})
+    for name, value in given.items():
+        if name == "condition":
+            same = resolve_condition(str(value)).to_dict() == ConditionConfig.from_dict(saved["architecture"]).to_dict()
+            recorded: Any = saved.get("condition")
+        elif name == "out":
+            same = Path(str(value)).resolve() == Path(resume_dir).resolve()
+            recorded = resume_dir
+        elif name == "memory":
+            recorded = saved.get("memory_from", "")
+            same = bool(recorded) and Path(memory_folder(str(value))).resolve() == Path(recorded).resolve()
+        elif name == "layout":
+            recorded = world_config.layout_name
+            same = value == recorded
+        elif name == "overwrite":
+            recorded, same = "a resume", not value
+        else:
+            recorded = saved.get(name)
+            same = value == recorded
+        if not same:
+            flag = "--" + name.replace("_", "-")
+            raise ConfigError(f"{flag} {value} with --resume {resume_dir}: the run was made with {name}="
+                              f"{recorded!r}; a resume continues the run as it was made (drop {flag}, or start a "
+                              "new run with --out)")
