@@ -35,6 +35,7 @@ import json
 import logging
 import os
 import time
+import zlib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -82,6 +83,14 @@ class CheckpointError(ArchitectureError, RuntimeError):
     """A memory folder is missing, of an unknown format, or inconsistent (names the file and what is wrong)."""
 
 
+class ChecksumError(CheckpointError, ValueError):
+    """A file of a checkpoint does not hold the bytes the manifest committed (changed, cut short, garbled)."""
+
+
+#: The manifest's own checksum: its last member, the CRC-32 of every byte before it (``,"crc32":"<8 hex>"}``).
+_CRC_KEY = b',"crc32":"'
+
+
 @dataclass(frozen=True)
 class CheckpointConfig:
     """How checkpoints are written.
@@ -109,10 +118,19 @@ fault_hook: FaultHook = _no_fault
 
 @dataclass
 class _SlotFile:
-    """A committed classifier file and the Adam step count of the slot when it was written."""
+    """A committed classifier file, the Adam step count of the slot when it was written and the file's CRC-32."""
 
     file: str
     steps: int
+    crc32: int | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"file": self.file, "steps": self.steps, "crc32": self.crc32}
+
+    @staticmethod
+    def from_dict(data: dict[str, Any]) -> _SlotFile:
+        crc = data.get("crc32")
+        return _SlotFile(str(data["file"]), int(data["steps"]), None if crc is None else int(crc))
 
 
 @dataclass(frozen=True)
@@ -125,11 +143,27 @@ class _NodeText:
     text: str
 
 
-def _read_manifest(folder: Path) -> dict[str, Any] | None:
-    path = folder / MANIFEST_FILE
+def _checked_manifest_text(path: Path, raw: bytes) -> str:
+    """The manifest's text after checking its own CRC-32 (a manifest without one, of an older writer, passes).
+
+    Raises:
+        ChecksumError: the bytes before the checksum are not the ones written.
+    """
+    at = raw.rfind(_CRC_KEY)
+    if at >= 0 and raw.endswith(b'"}') and len(raw) - at == len(_CRC_KEY) + 10:
+        saved = raw[at + len(_CRC_KEY):-2].decode("ascii", "replace")
+        if f"{zlib.crc32(memoryview(raw)[:at]):08x}" != saved:
+            raise ChecksumError(f"{path}: checksum mismatch (the manifest was changed or garbled after it was "
+                                "written)")
+    return raw.decode()
+
+
+def _read_manifest(folder: Path, name: str = MANIFEST_FILE) -> dict[str, Any] | None:
+    """The manifest ``name`` of ``folder`` (default: the committed one), checksum checked; None if absent."""
+    path = folder / name
     if not path.is_file():
         return None
-    data: dict[str, Any] = json.loads(path.read_text())
+    data: dict[str, Any] = json.loads(_checked_manifest_text(path, path.read_bytes()))
     if data.get("format") != FORMAT:
         raise CheckpointError(f"{path}: format={data.get('format')!r}, expected {FORMAT!r}")
     return data
@@ -211,6 +245,7 @@ class CheckpointWriter:
         self._slots: list[_SlotFile] = []
         self._sizes: list[int] = []
         self._points_count = 0
+        self._points_crc = 0  # CRC-32 of the samples log's committed records
         self._points_file = f"{POINTS_PREFIX}{self._generation + 1:08d}.bin"
         link = folder / MANIFEST_FILE
         self._manifest_name: str | None = os.readlink(link) if link.is_symlink() else None
@@ -226,9 +261,10 @@ class CheckpointWriter:
         """Wall time spent in :meth:`save` so far."""
         if resume and manifest is not None:
             classes = manifest["classes"]
-            self._slots = [_SlotFile(str(s["file"]), int(s["steps"])) for s in classes["slots"]]
+            self._slots = [_SlotFile.from_dict(s) for s in classes["slots"]]
             self._sizes = [int(n) for n in classes["sizes"]]
             self._points_count = int(classes["points_count"])
+            self._points_crc = int(classes.get("points_crc32", 0))
             self._points_file = str(classes["points_file"])
         elif manifest is not None:
             self._foreign = {str(s["file"]) for s in manifest["classes"]["slots"]}
@@ -299,15 +335,18 @@ class CheckpointWriter:
             chunks: list[bytes | memoryview] = [self._slot_header(bank.config.n_params)]
             chunks += [row.data for row in bank.slot_views(slot)]
             _rewrite(self._path(name), chunks, fsync=self.config.fsync)
+            crc = 0
+            for chunk in chunks:
+                crc = zlib.crc32(chunk, crc)
             if current is not None:
                 if not _in_pair(stem, ".npy", current):
                     superseded.append(current)
-                slots[slot] = _SlotFile(name, steps)
+                slots[slot] = _SlotFile(name, steps, crc)
             else:
-                slots.append(_SlotFile(name, steps))
+                slots.append(_SlotFile(name, steps, crc))
         return slots, superseded
 
-    def _append_samples(self, store: PerceptualClassStore) -> tuple[list[int], int]:
+    def _append_samples(self, store: PerceptualClassStore) -> tuple[list[int], int, int]:
         dtype = sample_dtype(store.bank_config.layer_sizes[0])
         sizes = store.sample_counts()
         chunks = []
@@ -326,13 +365,16 @@ class CheckpointWriter:
             handle.truncate(count * dtype.itemsize)
             self._points_handle = handle
         handle.seek(count * dtype.itemsize)
+        crc = self._points_crc
         for chunk in chunks:
-            handle.write(chunk.tobytes())
+            data = chunk.tobytes()
+            handle.write(data)
+            crc = zlib.crc32(data, crc)
             count += chunk.shape[0]
         handle.flush()  # in the kernel before the commit: a killed process loses only its own buffers
         if self.config.fsync:
             os.fsync(handle.fileno())
-        return sizes, count
+        return sizes, count, crc
 
     def close(self) -> None:
         """Closes the samples log and, if this writer committed a checkpoint, deletes the files that checkpoint
@@ -357,7 +399,7 @@ class CheckpointWriter:
         store = _store_of(agent)
         generation = self._generation + 1
         slots, superseded = self._write_slots(store)
-        sizes, points_count = self._append_samples(store)
+        sizes, points_count, points_crc = self._append_samples(store)
         fault_hook("data_written")
         has_points, has_antipoints = store.point_flags()
         if self._configs is None or self._configs[0] != id(store):
@@ -366,9 +408,10 @@ class CheckpointWriter:
             "format": FORMAT, "generation": generation,
             "classes": {
                 "bank_config": self._configs[1], "class_config": self._configs[2], "capacity": store.bank.capacity,
-                "slots": [{"file": s.file, "steps": s.steps} for s in slots],
+                "slots": [s.to_dict() for s in slots],
                 "has_points": has_points, "has_antipoints": has_antipoints,
-                "points_file": self._points_file, "points_count": points_count, "sizes": sizes},
+                "points_file": self._points_file, "points_count": points_count, "points_crc32": points_crc,
+                "sizes": sizes},
             "graph": _GRAPH_PLACEHOLDER,
             "rng": rng.bit_generator.state,
             "world": world.get_state(),
@@ -377,8 +420,11 @@ class CheckpointWriter:
         previous = self._manifest_name
         name = _other_of_pair(MANIFEST_PREFIX[:-1], ".json", previous)
         head, _, tail = _ENCODE(manifest).partition(f'"{_GRAPH_PLACEHOLDER}"')
-        _rewrite(self._path(name), [head.encode(), self._graph_json(agent.memory).encode(), tail.encode()],
-                 fsync=self.config.fsync)
+        body = [head.encode(), self._graph_json(agent.memory).encode(), tail[:-1].encode()]  # tail ends with "}"
+        crc = 0
+        for chunk in body:
+            crc = zlib.crc32(chunk, crc)
+        _rewrite(self._path(name), [*body, _CRC_KEY + f'{crc:08x}"}}'.encode()], fsync=self.config.fsync)
         fault_hook("manifest_written")
         link = self._path(MANIFEST_FILE + ".tmp")  # absent: removed at start, renamed by every commit
         os.symlink(name, link)
@@ -387,6 +433,7 @@ class CheckpointWriter:
             _fsync_path(self.folder)
         fault_hook("committed")
         self._generation, self._slots, self._sizes, self._points_count = generation, slots, sizes, points_count
+        self._points_crc = points_crc
         self._manifest_name = name
         if previous is not None and not _in_pair(MANIFEST_PREFIX[:-1], ".json", previous):
             superseded.append(previous)
@@ -478,6 +525,84 @@ def _read_stably(folder: Path, read: Callable[[], _Read]) -> _Read:
                           "writing this memory folder); read it once the run has stopped")
 
 
+def _checkpoint_halves(folder: Path) -> list[str]:
+    """The manifests of ``folder``: the committed one first (even if its file is gone), then the other halves,
+    newest generation first."""
+    try:
+        committed: str | None = os.readlink(folder / MANIFEST_FILE)
+    except OSError:
+        committed = None
+    others = [path.name for path in folder.glob(f"{MANIFEST_PREFIX}*.json") if path.name != committed]
+
+    def generation(name: str) -> int:
+        try:
+            return int(json.loads((folder / name).read_bytes())["generation"])
+        except (OSError, ValueError, KeyError, TypeError):
+            return -1
+
+    others.sort(key=generation, reverse=True)
+    return ([committed] if committed is not None else []) + others
+
+
+def verify_checkpoint(folder: Path, name: str) -> dict[str, Any]:
+    """Reads the manifest ``name`` of ``folder`` and checks every file it names against its checksums.
+
+    Returns:
+        The manifest.
+
+    Raises:
+        CheckpointError: a file is missing, cut short or changed (:class:`ChecksumError`), naming it.
+    """
+    path = folder / name
+    try:
+        manifest = _read_manifest(folder, name)
+        if manifest is None:
+            raise CheckpointError(f"{path}: missing")
+        _read_store_arrays(folder, manifest["classes"])
+    except CheckpointError:
+        raise
+    except (OSError, ValueError, KeyError, TypeError) as error:
+        raise CheckpointError(f"{path}: cannot be read: {type(error).__name__}: {error}") from error
+    return manifest
+
+
+def select_intact_checkpoint(folder: Path, check: Callable[[dict[str, Any]], None] | None = None) -> None:
+    """Makes sure the committed checkpoint of ``folder`` is intact, falling back to the other half if it is not.
+
+    The committed manifest and every file it names are checked (:func:`verify_checkpoint`), and so is whatever
+    ``check`` checks of the manifest (the run's files, say); it raises :class:`CheckpointError` when something
+    does not match. If the committed checkpoint fails and the other half of the pair passes (after a kill both
+    halves are on disk; a writer that closed cleanly has deleted the other), the link is pointed at that half, so
+    the run resumes one checkpoint earlier, and a warning names what was wrong. An old-format folder (no manifest)
+    is left as it is.
+
+    Raises:
+        CheckpointError: no half passes; the message names the committed checkpoint's damaged file.
+    """
+    errors: list[str] = []
+    halves = _checkpoint_halves(folder)
+    for name in halves:
+        try:
+            manifest = verify_checkpoint(folder, name)
+            if check is not None:
+                check(manifest)
+        except CheckpointError as error:
+            errors.append(str(error))
+            continue
+        if errors or not (folder / MANIFEST_FILE).is_symlink():  # another half, or the link itself was gone
+            link = folder / (MANIFEST_FILE + ".tmp")
+            link.unlink(missing_ok=True)
+            os.symlink(name, link)
+            os.replace(link, folder / MANIFEST_FILE)
+            LOGGER.warning("%s; resuming from the other checkpoint half %s (generation %s) instead",
+                           errors[0] if errors else f"{folder / MANIFEST_FILE}: missing", name,
+                           manifest["generation"])
+        return
+    if errors:
+        others = "".join(f"; the other checkpoint half: {error}" for error in errors[1:])
+        raise CheckpointError(errors[0] + others)
+
+
 def read_memory(folder: Path) -> MemoryFiles:
     """Reads the non-array parts of a memory folder of either format (consistently, even while a run writes it).
 
@@ -517,10 +642,14 @@ class _StoreArrays:
     labels: list[np.ndarray]
 
 
-def _load_slot(path: Path) -> np.ndarray:
-    """One slot file's ``(3, n_params)`` array (a ValueError names the file)."""
+def _load_slot(path: Path, crc32: int | None = None) -> np.ndarray:
+    """One slot file's ``(3, n_params)`` array, its CRC-32 checked when given (a ValueError names the file)."""
+    raw = path.read_bytes()
+    if crc32 is not None and zlib.crc32(raw) != crc32:
+        raise ChecksumError(f"{path}: checksum mismatch (the classifier file was changed or garbled after the "
+                            "checkpoint was written)")
     try:
-        array: np.ndarray = np.load(path, allow_pickle=False)
+        array: np.ndarray = np.load(io.BytesIO(raw), allow_pickle=False)
     except (ValueError, EOFError) as error:
         raise ValueError(f"{path}: {error}") from error
     return array
@@ -528,15 +657,22 @@ def _load_slot(path: Path) -> np.ndarray:
 
 def _read_store_arrays(folder: Path, classes: dict[str, Any]) -> _StoreArrays:
     """Reads the slot files and the samples log that the manifest's ``classes`` entry names."""
-    slots = [_load_slot(folder / s["file"]) for s in classes["slots"]]
+    slots = [_load_slot(folder / s["file"], s.get("crc32")) for s in classes["slots"]]
     steps = [int(s["steps"]) for s in classes["slots"]]
     n = len(slots)
     dtype = sample_dtype(ClassifierConfig.from_dict(classes["bank_config"]).layer_sizes[0])
     count = int(classes["points_count"])
-    records = np.fromfile(folder / classes["points_file"], dtype=dtype, count=count)
-    if records.shape[0] != count:
-        raise CheckpointError(f"{folder / classes['points_file']}: {records.shape[0]} sample records, the "
-                              f"manifest says {count}")
+    path = folder / classes["points_file"]
+    with path.open("rb") as handle:
+        raw = handle.read(count * dtype.itemsize)
+    if len(raw) != count * dtype.itemsize:
+        raise ChecksumError(f"{path}: {len(raw) // dtype.itemsize} sample records, the manifest says {count} (the "
+                            "samples log was cut short)")
+    crc = classes.get("points_crc32")
+    if crc is not None and zlib.crc32(raw) != int(crc):
+        raise ChecksumError(f"{path}: checksum mismatch of the first {count} sample records (the samples log "
+                            "was changed or garbled after the checkpoint was written)")
+    records = np.frombuffer(raw, dtype=dtype)
     order = np.argsort(records["cid"], kind="stable")
     grouped = records[order]
     bounds = np.searchsorted(grouped["cid"], np.arange(n + 1))

@@ -11,9 +11,9 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import shutil
 import signal
 import threading
+import zlib
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -28,14 +28,21 @@ from architecture.bootstrap import build_memory
 from architecture.checkpoint import (
     CheckpointConfig,
     CheckpointWriter,
+    ChecksumError,
     load_memory_into,
     read_loop,
     restore_world_and_rng,
+    select_intact_checkpoint,
 )
 from architecture.classifier import ClassifierConfig
 from architecture.config import ConditionConfig, builtin_condition
 from architecture.drives import Drive
-from architecture.errors import ArchitectureConfigError, ArchitectureError, RunFolderExistsError, RunFolderMissingError
+from architecture.errors import (
+    ArchitectureConfigError,
+    ArchitectureError,
+    RunFolderExistsError,
+    RunFolderMissingError,
+)
 from architecture.events import IterationRecord, RunObserver, RunStart, TrialRecord
 from architecture.goals import Goal
 from architecture.nodes import CNode, PNode, Policy
@@ -199,29 +206,73 @@ def _signal_handlers(flag: _StopFlag) -> Iterator[None]:
             signal.signal(sig, handler)
 
 
-class _RunFiles:
-    """The append-only files of a run folder, truncated back to a checkpoint on resume."""
+#: The run's append-only files, by the key of their committed length in a checkpoint's loop state.
+_APPENDED = {"trials": (TRIALS_FILE, TRIALS_HEADER), "iterations": (ITERATIONS_FILE, ITERATIONS_HEADER),
+             "events": (EVENTS_FILE, "")}
 
-    def __init__(self, run_dir: Path, rows: dict[str, int] | None) -> None:
-        self.paths = {"trials": run_dir / TRIALS_FILE, "iterations": run_dir / ITERATIONS_FILE,
-                      "events": run_dir / EVENTS_FILE}
-        headers = {"trials": TRIALS_HEADER, "iterations": ITERATIONS_HEADER, "events": ""}
+
+def check_run_files(run_dir: Path, loop: dict[str, Any]) -> None:
+    """Checks that each append-only file of ``run_dir`` starts with the bytes a checkpoint committed.
+
+    ``loop["files"]`` holds each file's committed length and CRC-32 (a checkpoint of an older writer has none:
+    nothing is checked).
+
+    Raises:
+        ChecksumError: a file is missing, shorter than committed (cut short) or its committed bytes changed.
+    """
+    for key, (length, crc) in (loop.get("files") or {}).items():
+        path = run_dir / _APPENDED[key][0]
+        if not path.is_file():
+            raise ChecksumError(f"{path}: missing, the checkpoint committed {length} bytes of it; put the file "
+                                "back, or start the run anew with --overwrite")
+        with path.open("rb") as handle:
+            data = handle.read(length)
+        if len(data) < length:
+            raise ChecksumError(f"{path}: {len(data)} bytes, the checkpoint committed {length} (the file was cut "
+                                "short); put the whole file back, or start the run anew with --overwrite")
+        if zlib.crc32(data) != crc:
+            raise ChecksumError(f"{path}: checksum mismatch of the {length} bytes the checkpoint committed (the "
+                                "file was changed); put the file back, or start the run anew with --overwrite")
+
+
+class _RunFiles:
+    """The append-only files of a run folder, cut back to a checkpoint's committed bytes on resume.
+
+    Each file's length and CRC-32 are kept up to date as lines are written (:meth:`committed`, saved in every
+    checkpoint, checked by :func:`check_run_files` before a resume)."""
+
+    def __init__(self, run_dir: Path, loop: dict[str, Any] | None) -> None:
         self.rows: dict[str, int] = {}
         self.handles = {}
-        for key, path in self.paths.items():
-            if rows is None:
-                path.write_text(headers[key])
-                self.rows[key] = 0
-            else:
-                lines = path.read_text().splitlines(keepends=True) if path.exists() else [headers[key]]
-                keep = rows[key] + (1 if headers[key] else 0)
-                path.write_text("".join(lines[:keep]))
-                self.rows[key] = rows[key]
-            self.handles[key] = path.open("a")
+        self._length: dict[str, int] = {}
+        self._crc: dict[str, int] = {}
+        for key, (name, header) in _APPENDED.items():
+            path = run_dir / name
+            if loop is None:
+                path.write_bytes(header.encode())
+                self.rows[key], self._length[key], self._crc[key] = 0, len(header), zlib.crc32(header.encode())
+            elif loop.get("files"):  # cut back to the committed bytes (checked by check_run_files)
+                length, crc = loop["files"][key]
+                with path.open("r+b") as handle:
+                    handle.truncate(length)
+                self.rows[key], self._length[key], self._crc[key] = loop["rows"][key], length, crc
+            else:  # an older writer's checkpoint: rows only
+                lines = path.read_text().splitlines(keepends=True) if path.exists() else [header]
+                data = "".join(lines[:loop["rows"][key] + (1 if header else 0)]).encode()
+                path.write_bytes(data)
+                self.rows[key], self._length[key], self._crc[key] = loop["rows"][key], len(data), zlib.crc32(data)
+            self.handles[key] = path.open("ab")
 
     def write(self, key: str, line: str) -> None:
-        self.handles[key].write(line)
+        data = line.encode()
+        self.handles[key].write(data)
         self.rows[key] += 1
+        self._length[key] += len(data)
+        self._crc[key] = zlib.crc32(data, self._crc[key])
+
+    def committed(self) -> dict[str, list[int]]:
+        """Each file's length in bytes and CRC-32 so far, for a checkpoint (flush first)."""
+        return {key: [self._length[key], self._crc[key]] for key in self._length}
 
     def flush(self) -> None:
         for handle in self.handles.values():
@@ -272,7 +323,8 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
 
     def checkpoint() -> None:
         files.flush()
-        writer.save(agent, world, rng, {"rows": dict(files.rows), "stage": int(world.stage)})
+        writer.save(agent, world, rng, {"rows": dict(files.rows), "files": files.committed(),
+                                        "stage": int(world.stage)})
 
     def done_here() -> int:
         return agent.iteration - config.start_iteration
@@ -383,11 +435,12 @@ def refuse_existing_run(run_dir: Path) -> None:
 
 
 def clear_run_folder(run_dir: Path) -> None:
-    """Deletes the files a run wrote into ``run_dir`` (:data:`RUN_FOLDER_FILES` and ``memory/``), nothing else."""
+    """Deletes the files a run wrote into ``run_dir`` (:data:`RUN_FOLDER_FILES`), nothing else.
+
+    ``memory/`` is left to the new run's checkpoint writer: it writes into the files the old manifest does not
+    name and deletes the old checkpoint's files after its first commit."""
     for name in RUN_FOLDER_FILES:
         (run_dir / name).unlink(missing_ok=True)
-    if (run_dir / MEMORY_DIR).is_dir():
-        shutil.rmtree(run_dir / MEMORY_DIR)
 
 
 def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = (), *,
@@ -454,6 +507,7 @@ def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserve
     if not has_checkpoint(memory):
         raise RunFolderMissingError(f"resume={str(folder)!r}: the run folder has no checkpoint "
                                     f"({MEMORY_DIR}/{CHECKPOINT_FILE}); only a run that was started can be resumed")
+    select_intact_checkpoint(memory, lambda manifest: check_run_files(folder, manifest["loop"]))
     done_trials = int(read_loop(memory)["agent"]["trial"])
     if trials is not None:
         Validator(ArchitectureConfigError).integer("run.trials", trials, max(done_trials, 1))
@@ -467,7 +521,7 @@ def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserve
     agent = _make_agent(config, rng)
     load_memory_into(agent, memory, with_loop=True)
     restore_world_and_rng(memory, world, rng)
-    files = _RunFiles(folder, read_loop(memory)["rows"])
+    files = _RunFiles(folder, read_loop(memory))
     writer = CheckpointWriter(memory, resume=True, config=CheckpointConfig(fsync=config.checkpoint_fsync))
     return _loop(config, agent, world, rng, files, writer, observers, progress)
 

@@ -26,5 +26,11 @@ ITERATIONS_HEADER: Final = "iteration,trial,stage,policy,success,rewards,n_goals
 
 
 def has_checkpoint(memory_dir: Path) -> bool:
-    """True when ``memory_dir`` holds a checkpoint of either format."""
-    return (memory_dir / CHECKPOINT_FILE).is_file() or (memory_dir / LOOP_FILE).is_file()
+    """True when ``memory_dir`` holds a checkpoint of either format.
+
+    A missing manifest link (or one whose target is gone) still counts when a checkpoint half is there (the
+    resume falls back to it, ``architecture.checkpoint.select_intact_checkpoint``)."""
+    link = memory_dir / CHECKPOINT_FILE
+    if link.is_file() or (memory_dir / LOOP_FILE).is_file():
+        return True
+    return any(memory_dir.glob("checkpoint-[ab].json"))

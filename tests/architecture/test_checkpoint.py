@@ -211,8 +211,9 @@ def test_history_counts_its_entries_and_appends() -> None:
 
 def test_a_fresh_run_leaves_the_folders_committed_checkpoint_whole(tmp_path: Path, whole: Path,
                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
-    # a run started again in a finished run's folder writes its first checkpoint into files the committed
-    # manifest does not name: stopped (here by an exception) after its data files, the old checkpoint is intact
+    # a run started again (overwrite) in a finished run's folder writes its first checkpoint into files the
+    # committed manifest does not name: stopped (here by an exception) after its data files, the old checkpoint
+    # is intact
     again = tmp_path / "again"
     shutil.copytree(whole, again, symlinks=True)
     memory = again / "memory"
@@ -226,12 +227,12 @@ def test_a_fresh_run_leaves_the_folders_committed_checkpoint_whole(tmp_path: Pat
     monkeypatch.setattr(checkpoint, "fault_hook", fail)
     rng = run_rng(SEED)
     with pytest.raises(RuntimeError, match="first checkpoint"):
-        run(short_config(again), make_world("discrete", SHORT, rng), rng=rng)
+        run(short_config(again), make_world("discrete", SHORT, rng), rng=rng, overwrite=True)
     assert _referenced(memory) == named
     assert {name: (memory / name).read_bytes() for name in named} == before
     monkeypatch.setattr(checkpoint, "fault_hook", lambda phase: None)
     rng = run_rng(SEED)
-    assert run(short_config(again), make_world("discrete", SHORT, rng), rng=rng).done
+    assert run(short_config(again), make_world("discrete", SHORT, rng), rng=rng, overwrite=True).done
     for name in RUN_FILES:
         assert (again / name).read_bytes() == (whole / name).read_bytes(), name
     on_disk = {str(p.relative_to(memory)) for p in memory.rglob("*") if p.is_file() and not p.is_symlink()}
@@ -363,5 +364,6 @@ def test_a_damaged_memory_folder_raises_its_own_error(tmp_path: Path, whole: Pat
     shutil.copytree(whole / "memory", tmp_path / "memory2", symlinks=True)
     slot = json.loads((tmp_path / "memory2" / MANIFEST_FILE).read_text())["classes"]["slots"][0]["file"]
     (tmp_path / "memory2" / slot).write_bytes((tmp_path / "memory2" / slot).read_bytes()[:1000])
-    with pytest.raises(CheckpointError, match=rf"generation \d+\) cannot be read: ValueError: .*{slot}"):
+    damaged_slot = rf"generation \d+\) cannot be read: ChecksumError: .*{slot}: checksum mismatch"
+    with pytest.raises(CheckpointError, match=damaged_slot):
         open_store(tmp_path / "memory2")
