@@ -2,9 +2,9 @@
 
 ``run(config, world)`` drives an :class:`~architecture.agent.Agent` until ``config.trials`` trials are done (or
 ``max_iterations``), writing the run folder of ``docs/contracts.md``. The caller builds the world; for an exact
-resume the world must draw from the generator handed to :func:`run` (``run_rng(seed)``). SIGINT/SIGTERM finish
-the current iteration, checkpoint and return cleanly; :func:`resume` continues such a run and produces the same
-``trials.csv`` as an uninterrupted run.
+resume the world must draw from the generator handed to :func:`run` (``run_rng(seed)``). SIGINT, SIGTERM and
+SIGHUP finish the current iteration, checkpoint and return cleanly (``RunResult.stop_signal``; a second one stops
+at once); :func:`resume` continues such a run and produces the same ``trials.csv`` as an uninterrupted run.
 """
 
 from __future__ import annotations
@@ -45,6 +45,7 @@ from architecture.errors import (
 )
 from architecture.events import IterationRecord, RunObserver, RunStart, TrialRecord
 from architecture.goals import Goal
+from architecture.interrupts import STOP_SIGNALS, Interrupted
 from architecture.nodes import CNode, PNode, Policy
 from architecture.numeric_provenance import PROVENANCE_FILE, record_resume, record_start
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
@@ -163,6 +164,7 @@ class RunResult:
         ``stop_after_iterations``.
         checkpoint_s: wall time this call spent writing checkpoints.
         training_s: wall time this call spent in training calls of the perceptual classes.
+        stop_signal: the signal that stopped the run (None: not stopped by a signal).
     """
 
     run_dir: Path
@@ -172,6 +174,7 @@ class RunResult:
     interrupted: bool
     checkpoint_s: float = 0.0
     training_s: float = 0.0
+    stop_signal: int | None = None
 
 
 #: Called after every trial end with (trials done, trial target); the CLI draws its progress from it.
@@ -184,13 +187,22 @@ def run_rng(seed: int) -> np.random.Generator:
 
 
 class _StopFlag:
-    """Set by SIGINT/SIGTERM; the loop checks it between iterations."""
+    """Set by a stop signal (SIGINT, SIGTERM, SIGHUP); the loop checks it between iterations.
+
+    A second stop signal while the first is being honoured raises :class:`~architecture.interrupts.Interrupted`
+    at once (the last committed checkpoint stays whole: a checkpoint write is atomic even against a kill)."""
 
     def __init__(self) -> None:
-        self.stop = False
+        self.signum: int | None = None
+
+    @property
+    def stop(self) -> bool:
+        return self.signum is not None
 
     def __call__(self, signum: int, frame: FrameType | None) -> None:
-        self.stop = True
+        if self.signum is not None:
+            raise Interrupted(signum)
+        self.signum = signum
 
 
 @contextmanager
@@ -198,7 +210,7 @@ def _signal_handlers(flag: _StopFlag) -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = {sig: signal.signal(sig, flag) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, flag) for sig in STOP_SIGNALS}
     try:
         yield
     finally:
@@ -360,22 +372,23 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
                 if agent.trial % config.checkpoint_every_trials == 0:
                     checkpoint()
             stop_now = config.stop_after_iterations is not None and done_here() >= config.stop_after_iterations
-            if flag.stop or (stop_now and not finished()):
+            if (flag.stop or stop_now) and not finished():
                 interrupted = True
                 break
-    checkpoint()
-    writer.close()
-    (run_dir / MEMORY_SNAPSHOT_FILE).write_text(json.dumps(memory_snapshot(agent.memory, agent.store,
-                                                                           agent.iteration), indent=1))
-    files.close()
-    done = not interrupted and agent.trial >= config.trials
-    if done:
-        (run_dir / DONE_FILE).write_text(f"{done_here()} iterations, {agent.trial} trials\n")
-    for observer in observers:
-        observer.on_run_end()
+        # the end, still under the handlers: a stop signal now is recorded, a second one stops at once
+        checkpoint()
+        writer.close()
+        (run_dir / MEMORY_SNAPSHOT_FILE).write_text(json.dumps(memory_snapshot(agent.memory, agent.store,
+                                                                               agent.iteration), indent=1))
+        files.close()
+        done = not interrupted and agent.trial >= config.trials
+        if done:
+            (run_dir / DONE_FILE).write_text(f"{done_here()} iterations, {agent.trial} trials\n")
+        for observer in observers:
+            observer.on_run_end()
     training_s = agent.store.bank.train_seconds - training_before if isinstance(agent.store, PerceptualClassStore) \
         else 0.0
-    return RunResult(run_dir, done_here(), agent.trial, done, interrupted, writer.seconds, training_s)
+    return RunResult(run_dir, done_here(), agent.trial, done, interrupted, writer.seconds, training_s, flag.signum)
 
 
 def _continue_from(config: RunConfig, agent: Agent, world: WorldLike) -> RunConfig:

@@ -32,7 +32,7 @@ def test_signal_leaves_a_resumable_run(tmp_path: Path, signum: int) -> None:
         time.sleep(0.05)
     process.send_signal(signum)
     out, err = process.communicate(timeout=60)
-    assert process.returncode == 0, err
+    assert process.returncode == 128 + signum, err  # as a shell reports a process stopped by the signal
     assert "interrupted" in out
     assert not (stopped / "DONE").exists()
     assert (stopped / "memory" / "checkpoint.json").exists() and (stopped / "memory.json").exists()

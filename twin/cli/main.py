@@ -2,7 +2,10 @@
 
 The user-facing errors are the four packages' exception roots (:class:`architecture.errors.ArchitectureError`,
 :class:`skills.errors.SkillsError`, :class:`twin.errors.TwinError`, :class:`logs.errors.LogsError`): each is
-reported as ``emdb <command>: <message>`` with exit code 1 and no traceback.
+reported as ``emdb <command>: <message>`` with exit code 1 and no traceback. So is an OS error (disk full,
+read-only, permission denied, ...: the path and what to do, :mod:`twin.cli.failures`). A stop signal (SIGINT,
+SIGTERM, SIGHUP) that arrives outside a command's own handling is one line too, with exit code 128 + the signal
+number (130, 143, 129); the handlers are installed first thing, so this holds from the first moment.
 """
 
 from __future__ import annotations
@@ -12,6 +15,7 @@ import logging
 import sys
 from collections.abc import Sequence
 
+from architecture.interrupts import exit_code, ignore_stop_signals, raise_on_stop_signals, signal_name, signum_of
 from architecture.runtime import configure_process
 
 
@@ -44,6 +48,25 @@ def user_errors() -> tuple[type[Exception], ...]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Parses ``argv`` and runs the chosen subcommand; returns its exit code."""
     configure_process()
+    raise_on_stop_signals()
+    try:
+        code = _main(argv)
+        ignore_stop_signals()  # the command is over: a signal now would only garble the exit
+        return code
+    except KeyboardInterrupt as error:  # before a command took over (parsing, imports) or not caught by it
+        ignore_stop_signals()
+        command = _command_of(argv)
+        print(f"emdb{command}: interrupted by {signal_name(signum_of(error))}", file=sys.stderr)
+        return exit_code(signum_of(error))
+
+
+def _command_of(argv: Sequence[str] | None) -> str:
+    """`` <command>`` of the arguments (for a message before they were parsed), or ""."""
+    words = list(sys.argv[1:] if argv is None else argv)
+    return next((f" {word}" for word in words if not word.startswith("-")), "")
+
+
+def _main(argv: Sequence[str] | None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO, format="%(message)s",
@@ -55,5 +78,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         code: int = args.func(args)
     except user_errors() as error:
         print(f"emdb {args.command}: {error}", file=sys.stderr)
+        return 1
+    except OSError as error:
+        from twin.cli.failures import os_error_line
+
+        print(f"emdb {args.command}: {os_error_line(error)}", file=sys.stderr)
         return 1
     return code

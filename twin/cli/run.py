@@ -3,18 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from architecture.checkpoint import read_loop
 from architecture.config import CONDITION_NAMES
+from architecture.errors import ArchitectureError
 from architecture.events import RunObserver
+from architecture.interrupts import exit_code, ignore_stop_signals, signal_name, signum_of
 from architecture.run import RunResult
+from architecture.run_files import DONE_FILE, MEMORY_DIR, has_checkpoint
+from twin.cli.failures import interrupted_line, is_disk_full, os_error_line
 from twin.cli.progress import Progress
 from twin.env.factory import WORLD_NAMES
 from twin.experiment.run_folder import read_trials
-from twin.experiment.runs import RunSpec, check_resume_flags, execute_run
+from twin.experiment.runs import RunSpec, check_resume_flags, execute_run, resolve_condition
 from twin.world.base import World
 from twin.world.config import LAYOUT_NAMES
 
@@ -136,17 +142,55 @@ def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
                             camera_rate_hz=args.camera_rate, robot=args.robot or "")
 
 
+def _run_dir_of(config: RunCommandConfig) -> Path:
+    """The run folder ``config`` writes (as :attr:`architecture.run.RunConfig.run_dir` names it)."""
+    if config.resume or config.out:
+        return Path(config.resume or config.out)
+    name = config.condition if config.condition in CONDITION_NAMES else resolve_condition(config.condition).name
+    return Path("runs") / f"{name}_seed{config.seed}"
+
+
+def _saved_state(run_dir: Path) -> str:
+    """What the run folder holds now, for the message of a stopped run (only what is on disk)."""
+    if (run_dir / DONE_FILE).is_file():
+        return f"{run_dir} holds the complete run"
+    if has_checkpoint(run_dir / MEMORY_DIR):
+        try:
+            trials = f" (trial {int(read_loop(run_dir / MEMORY_DIR)['agent']['trial'])})"
+        except (ArchitectureError, OSError, ValueError, KeyError):
+            trials = ""
+        return f"{run_dir} keeps its last checkpoint{trials}: continue with emdb run --resume {run_dir}"
+    return f"no checkpoint was written to {run_dir} yet: nothing to resume, start the run again"
+
+
 def _main(args: argparse.Namespace) -> int:
     config = config_from_args(args)
-    if config.robot:
-        from twin.wire.robot import run_on_robot
+    run_dir = _run_dir_of(config)
+    try:
+        if config.robot:
+            from twin.wire.robot import run_on_robot
 
-        return run_on_robot(config, run_command, _report)
-    return _report(run_command(config))
+            return run_on_robot(config, run_command, _report)
+        return _report(run_command(config))
+    except KeyboardInterrupt as error:  # a second stop signal, or one before the run loop took over
+        ignore_stop_signals()
+        print(f"emdb run: {interrupted_line(signum_of(error), _saved_state(run_dir))}", file=sys.stderr)
+        return exit_code(signum_of(error))
+    except OSError as error:
+        if not is_disk_full(error):
+            raise
+        print(f"emdb run: {os_error_line(error)}; {_saved_state(run_dir)}", file=sys.stderr)
+        return 1
 
 
 def _report(result: RunResult) -> int:
-    state = "done" if result.done else ("interrupted (resume with --resume)" if result.interrupted else "stopped")
+    """Prints how the run ended; returns 0 for a run that ended by itself, 128 + the signal for a stopped one."""
+    if result.done:
+        state = "done"
+    elif result.stop_signal is not None:
+        state = f"interrupted by {signal_name(result.stop_signal)} (resume with --resume {result.run_dir})"
+    else:
+        state = "interrupted (resume with --resume)" if result.interrupted else "stopped"
     print(f"{result.run_dir}: {result.trials} trials, {result.iterations} iterations, {state}")
     trials_file = Path(result.run_dir) / "trials.csv"
     if trials_file.exists():
@@ -154,7 +198,7 @@ def _report(result: RunResult) -> int:
         if iterations.size:
             last = iterations[-LAST_TRIALS:]
             print(f"mean iterations per trial over the last {last.size} trials: {last.mean():.2f}")
-    return 0
+    return 0 if result.stop_signal is None else exit_code(result.stop_signal)
 
 
 def register(subparsers: Any) -> None:
