@@ -5,14 +5,18 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import os
+import sys
 from pathlib import Path
 from typing import Any
 
 from architecture.classifier import TRAINING_KERNELS
+from architecture.interrupts import exit_code, ignore_stop_signals, signum_of
+from twin.cli.failures import interrupted_line
 from twin.cli.progress import Progress
 from twin.cli.study import add_executor_arguments
+from twin.experiment.executor import describe_runs
 from twin.experiment.report import CONDITION_ORDER, AnalysisConfig
-from twin.experiment.reproduce import ReproduceConfig, ReproduceOutcome, reproduce
+from twin.experiment.reproduce import ReproduceConfig, ReproduceOutcome, plan_runs, reproduce
 
 
 def config_from_args(args: argparse.Namespace) -> ReproduceConfig:
@@ -43,7 +47,14 @@ def reproduce_command(config: ReproduceConfig, progress: bool = True) -> Reprodu
 
 
 def _main(args: argparse.Namespace) -> int:
-    outcome = reproduce_command(config_from_args(args))
+    config = config_from_args(args)
+    try:
+        outcome = reproduce_command(config)
+    except KeyboardInterrupt as error:
+        ignore_stop_signals()
+        state = describe_runs([spec.run_dir for spec in plan_runs(config)])
+        print(f"emdb reproduce: {interrupted_line(signum_of(error), state)}", file=sys.stderr)
+        return exit_code(signum_of(error))
     print(f"{outcome.completed_runs} of {outcome.planned_runs} runs complete; running took "
           f"{outcome.running_s:.1f} s")
     for check in outcome.outputs.checks:

@@ -3,12 +3,15 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 from typing import Any
 
+from architecture.interrupts import exit_code, ignore_stop_signals, signum_of
+from twin.cli.failures import interrupted_line
 from twin.cli.progress import Progress
-from twin.experiment.executor import ExecutorConfig
-from twin.experiment.study import StudyOutcome, load_study, run_study, shipped_studies
+from twin.experiment.executor import ExecutorConfig, describe_runs
+from twin.experiment.study import StudyOutcome, load_study, plan_study, run_study, shipped_studies
 
 
 def add_executor_arguments(parser: argparse.ArgumentParser) -> None:
@@ -25,10 +28,14 @@ def executor_from_args(args: argparse.Namespace) -> ExecutorConfig:
     return ExecutorConfig(jobs=args.jobs, ray_address=args.ray)
 
 
+def _out_dir(args: argparse.Namespace, name: str) -> Path:
+    return Path(args.out) if args.out else Path("runs") / "studies" / name
+
+
 def study_command(args: argparse.Namespace, progress: bool = True) -> StudyOutcome:
     """Loads (and so validates) the study, then runs it with a progress display of trials over all runs."""
     study = load_study(args.file, trials=args.trials, seeds=range(args.seeds) if args.seeds else None)
-    out = Path(args.out) if args.out else Path("runs") / "studies" / study.name
+    out = _out_dir(args, study.name)
     executor = executor_from_args(args)
     with Progress(f"study {study.name}", enabled=progress) as display:
         return run_study(study, out, executor,
@@ -37,7 +44,15 @@ def study_command(args: argparse.Namespace, progress: bool = True) -> StudyOutco
 
 
 def _main(args: argparse.Namespace) -> int:
-    outcome = study_command(args)
+    try:
+        outcome = study_command(args)
+    except KeyboardInterrupt as stop:
+        ignore_stop_signals()
+        study = load_study(args.file, trials=args.trials, seeds=range(args.seeds) if args.seeds else None)
+        runs = plan_study(study, _out_dir(args, study.name))
+        state = describe_runs([run.run_dir for run in runs])
+        print(f"emdb study: {interrupted_line(signum_of(stop), state)}", file=sys.stderr)
+        return exit_code(signum_of(stop))
     print(f"{outcome.completed_runs} of {outcome.planned_runs} runs complete; running took "
           f"{outcome.running_s:.1f} s")
     for run, error in outcome.failures:

@@ -11,8 +11,10 @@ same files (the runs are deterministic given their seed).
   per worker instead of once per run). A run does not depend on what ran before it in the process (the runner
   builds everything from the seed; checked: the same files as one process per run). A worker that dies
   without finishing (killed, out of memory) loses only its current run, which is started again in a new worker
-  (it resumes from its last checkpoint) up to ``retries`` times. Ctrl-C asks every running run to checkpoint
-  and stop (SIGINT) and starts nothing new.
+  (it resumes from its last checkpoint) up to ``retries`` times. A stop signal (Ctrl-C, SIGTERM, SIGHUP; see
+  :func:`stop_local_workers`) starts nothing new, asks every worker to stop (a running run checkpoints first) and
+  waits at most ``stop_wait_s`` for them; a second stop signal, or the wait running out, kills them (a checkpoint
+  is atomic even against a kill). No worker outlives the parent: each gets SIGTERM when the parent dies.
 * ``ray``: every run is one Ray task (``num_cpus=1``) with ``max_retries=retries``, so Ray restarts a run whose
   worker died. ``ray_address="local"`` starts a private Ray instance on this machine (dashboard off, bound to
   the loopback interface, ``jobs`` CPUs); any other address joins that cluster (the run folders must then lie on
@@ -29,6 +31,7 @@ import multiprocessing
 import os
 import signal
 import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable, Sequence
@@ -38,7 +41,8 @@ from multiprocessing.process import BaseProcess
 from pathlib import Path
 from typing import Any, Protocol, TypeVar
 
-from architecture.run_files import TRIALS_FILE
+from architecture.interrupts import STOP_SIGNALS
+from architecture.run_files import MEMORY_DIR, TRIALS_FILE, has_checkpoint
 from architecture.runtime import configure_process, numeric_environment
 from twin.errors import ConfigError, TwinError, check_int, check_number
 from twin.experiment.run_folder import is_done
@@ -78,17 +82,21 @@ class ExecutorConfig:
             address of a running Ray cluster (``host:port`` or ``ray://host:port``).
         retries: how often a run whose worker died is started again.
         poll_s: seconds between progress reports.
+        stop_wait_s: after a stop signal, seconds to wait for the runs to checkpoint and stop before they are
+            killed.
     """
 
     jobs: int | None = None
     ray_address: str | None = None
     retries: int = 2
     poll_s: float = 1.0
+    stop_wait_s: float = 30.0
 
     def __post_init__(self) -> None:
         check_int("executor.jobs", self.jobs, 1, none_allowed=True)
         check_int("executor.retries", self.retries, 0)
         check_number("executor.poll_s", self.poll_s, 0.0, low_open=True)
+        check_number("executor.stop_wait_s", self.stop_wait_s, 0.0)
         if self.ray_address is not None and (not isinstance(self.ray_address, str) or not self.ray_address):
             raise ConfigError(f"executor.ray_address={self.ray_address!r}: expected 'local' or a cluster address")
 
@@ -115,6 +123,20 @@ def trials_written(run_dir: Path) -> int:
 def pending(specs: Sequence[Task]) -> list[Task]:
     """The specs whose run folder has no ``DONE`` marker (new or interrupted runs)."""
     return [spec for spec in specs if not is_done(spec.run_dir)]
+
+
+def describe_runs(run_dirs: Sequence[Path]) -> str:
+    """What the run folders hold now, e.g. ``1 of 6 runs complete, 2 stopped with a checkpoint (...), 3 not
+    started``: read from the folders, so it is true whatever stopped the runs."""
+    done = sum(1 for path in run_dirs if is_done(path))
+    stopped = sum(1 for path in run_dirs if not is_done(path) and has_checkpoint(path / MEMORY_DIR))
+    parts = [f"{done} of {len(run_dirs)} runs complete"]
+    if stopped:
+        parts.append(f"{stopped} stopped with a checkpoint (the same command resumes them)")
+    rest = len(run_dirs) - done - stopped
+    if rest:
+        parts.append(f"{rest} not started (or stopped before their first checkpoint)")
+    return ", ".join(parts)
 
 
 class _Reporter:
@@ -158,14 +180,38 @@ def run_tasks(specs: Sequence[Task], function: Callable[[Task], object], config:
 
 
 # ---------------------------------------------------------------------------------------------- local backend
+def _die_with_parent() -> None:
+    """Asks Linux to send this process SIGTERM when its parent dies (``prctl(PR_SET_PDEATHSIG)``); exits at once
+    if the parent is already gone. Elsewhere a no-op."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    libc.prctl(PR_SET_PDEATHSIG, signal.SIGTERM, 0, 0, 0)
+    parent = multiprocessing.parent_process()
+    if parent is not None and os.getppid() != parent.pid:
+        os._exit(1)
+
+
+#: ``prctl`` option: the signal a process gets when its parent dies (``linux/prctl.h``).
+PR_SET_PDEATHSIG = 1
+
+
 def _worker(function: Callable[[Any], object], connection: Connection) -> None:
-    """Body of a local worker: one thread, Ctrl-C left to the run's own handler; runs the specs it is sent.
+    """Body of a local worker: one thread, stop signals left to the run's own handler; runs the specs it is sent.
 
     For each spec it receives it runs ``function(spec)`` and answers None (finished) or the error text (the run
-    raised); None instead of a spec, or a closed pipe, ends it.
+    raised); None instead of a spec, or a closed pipe, ends it. It has a process group of its own, so Ctrl-C and
+    a hang-up of the terminal reach only the parent, which alone decides (:func:`stop_local_workers`): one
+    SIGTERM, which a run answers with a checkpoint and a clean return and which ends the worker outside a run.
     """
+    os.setpgid(0, 0)
+    _die_with_parent()
     configure_process()
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # the run installs its checkpointing handler while it runs
+    for signum in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(signum, signal.SIG_DFL)
     while True:
         try:
             spec = connection.recv()
@@ -275,15 +321,60 @@ def _run_local(todo: Sequence[Task], function: Callable[[Task], object], config:
                 last = now
             time.sleep(min(0.05, config.poll_s))
     except KeyboardInterrupt:
-        LOG.warning("interrupted: the runs are writing their checkpoints ...")
-        for worker in workers:
-            if worker.busy and worker.process.is_alive() and worker.process.pid is not None:
-                os.kill(worker.process.pid, signal.SIGINT)
-        for worker in workers:
-            while worker.busy and worker.process.is_alive() and not worker.connection.poll(0.05):
-                pass
+        stop_local_workers(workers, config.stop_wait_s)
+        raise
     _stop_workers(workers)
     return failures
+
+
+class _Again:
+    """A stop-signal handler that only records that another stop signal came."""
+
+    def __init__(self) -> None:
+        self.seen = False
+
+    def __call__(self, signum: int, frame: Any) -> None:
+        self.seen = True
+
+
+def stop_local_workers(workers: Sequence[_Worker], wait_s: float) -> None:
+    """Stops every worker after a stop signal: SIGTERM to each (a running run checkpoints and returns, a worker
+    between runs ends), answers drained so none blocks on its pipe, then at most ``wait_s`` of waiting; a second
+    stop signal, or the time running out, SIGKILLs the rest. Returns when every worker has exited."""
+    again = _Again()
+    previous = {signum: signal.signal(signum, again) for signum in STOP_SIGNALS} \
+        if threading.current_thread() is threading.main_thread() else {}
+    try:
+        LOG.warning("stopping: the running runs write their checkpoints (a second Ctrl-C stops them at once) ...")
+        for worker in workers:
+            if worker.process.is_alive() and worker.process.pid is not None:
+                os.kill(worker.process.pid, signal.SIGTERM)
+        deadline = time.monotonic() + wait_s
+        while any(worker.process.is_alive() for worker in workers):
+            if again.seen or time.monotonic() > deadline:
+                for worker in workers:
+                    if worker.process.is_alive():
+                        worker.process.kill()
+                break
+            for worker in workers:
+                _drain(worker)
+            time.sleep(0.02)
+        for worker in workers:
+            worker.process.join()
+            worker.connection.close()
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def _drain(worker: _Worker) -> None:
+    """Reads what a stopping worker answered and tells it to end (its pipe never fills)."""
+    try:
+        while worker.connection.poll():
+            worker.connection.recv()
+            worker.connection.send(None)
+    except (EOFError, OSError):
+        pass
 
 
 # ------------------------------------------------------------------------------------------------ Ray backend

@@ -21,7 +21,7 @@ from architecture.perceptual_class import PerceptualClassConfig
 from architecture.run import read_run_config
 from architecture.run_files import CONFIG_FILE
 from twin.errors import CHECKS, ConfigError, TwinError, check_int
-from twin.experiment.executor import ExecutorConfig, pending, run_tasks
+from twin.experiment.executor import ExecutorConfig, describe_runs, pending, run_tasks
 from twin.experiment.report import CONDITION_ORDER, AnalysisConfig
 from twin.experiment.run_folder import is_done, load_run, run_folder_name
 from twin.experiment.runs import run_one
@@ -184,9 +184,7 @@ def reproduce(config: ReproduceConfig, run_function: RunFunction = execute_run,
     failed = {spec.run_dir for spec, _ in failures}
     stopped = [spec for spec in specs if not is_done(spec.run_dir) and spec.run_dir not in failed]
     if stopped:
-        raise ReproductionError(
-            f"{len(stopped)} of {len(specs)} runs stopped before their trial target (interrupted); each kept a "
-            "checkpoint and resumes where it stopped when the same command runs again")
+        raise ReproductionError(f"runs stopped before their trial target: {describe_runs([s.run_dir for s in specs])}")
     if not completed:
         raise ReproductionError("no run completed: " + "; ".join(f"{s.run_dir.name}: {e}" for s, e in failures))
     outputs = analyse(completed, config.out_dir, config.trials, config.analysis)
