@@ -386,6 +386,16 @@ class CheckpointWriter:
         if self._swept:  # this writer committed: its manifest names every file to keep
             self._sweep()
 
+    def abandon(self) -> None:
+        """Closes the samples log after a failure, ignoring what it raises (a full disk); deletes nothing: the
+        committed checkpoint stays as it is, and a resume cuts the log back to its committed records."""
+        if self._points_handle is not None:
+            try:
+                self._points_handle.close()
+            except OSError:
+                pass
+            self._points_handle = None
+
     def save(self, agent: Agent, world: WorldLike, rng: np.random.Generator, extra: dict[str, Any]) -> None:
         """Commits a new checkpoint of the whole lifelong memory plus the world, generator and loop state.
 

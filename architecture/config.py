@@ -363,6 +363,9 @@ def load_condition_tables(path: str | Path, extra: tuple[str, ...]) -> tuple[Con
         data = tomllib.loads(source.read_text())
     except tomllib.TOMLDecodeError as error:
         raise ArchitectureConfigError(f"condition={str(source)!r}: not valid TOML ({error})") from None
+    except UnicodeDecodeError as error:
+        raise ArchitectureConfigError(f"condition={str(source)!r}: not a text file (byte {error.start} is not "
+                                      "UTF-8); give a condition TOML file") from None
     except OSError as error:
         raise ArchitectureConfigError(f"condition={str(source)!r}: cannot be read ({error.strerror})") from None
     tables = {name: data.pop(name) for name in extra if name in data}

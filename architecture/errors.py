@@ -21,3 +21,7 @@ class RunFolderMissingError(ArchitectureError, FileNotFoundError):
 
 class RunFolderExistsError(ArchitectureError, FileExistsError):
     """A new run was asked into a folder that already holds a run (resume it, or start anew on purpose)."""
+
+
+class RunFolderDamagedError(ArchitectureError, ValueError):
+    """A file of a run folder cannot be read as what it should be (garbled JSON, say); names the file."""

@@ -40,6 +40,7 @@ from architecture.drives import Drive
 from architecture.errors import (
     ArchitectureConfigError,
     ArchitectureError,
+    RunFolderDamagedError,
     RunFolderExistsError,
     RunFolderMissingError,
 )
@@ -294,6 +295,15 @@ class _RunFiles:
         for handle in self.handles.values():
             handle.close()
 
+    def abandon(self) -> None:
+        """Closes the files after a failure (a full disk, say), ignoring what their unflushed rows raise: those
+        rows lie after the committed bytes, which a resume cuts back to."""
+        for handle in self.handles.values():
+            try:
+                handle.close()
+            except OSError:
+                pass
+
 
 def _iteration_row(step: StepResult, counts: dict[str, int]) -> str:
     rewards = json.dumps({k: round(v, 3) for k, v in step.rewards.items()}, separators=(",", ":"))
@@ -349,43 +359,50 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
     training_before = agent.store.bank.train_seconds if isinstance(agent.store, PerceptualClassStore) else 0.0
     if progress is not None:
         progress(agent.trial, config.trials)
-    with _signal_handlers(flag):
-        while not finished():
-            step = agent.step(world)
-            counts = _counts(agent)
-            files.write("iterations", _iteration_row(step, counts))
-            for event in step.events:
-                files.write("events", json.dumps(dataclasses.asdict(event)) + "\n")
-            if observers:
-                record = _record(step, agent, counts)
-                for observer in observers:
-                    observer.on_iteration(record)
-                    for event in step.events:
-                        observer.on_memory_event(event)
-            if step.trial_ended:
-                trial = TrialRecord(step.iteration, step.trial, step.iteration_in_trial, step.finished)
-                files.write("trials", f"{trial.iteration},{trial.trial},{trial.iterations},{int(trial.finished)}\n")
-                for observer in observers:
-                    observer.on_trial_end(trial)
-                if progress is not None:
-                    progress(agent.trial, config.trials)
-                if agent.trial % config.checkpoint_every_trials == 0:
-                    checkpoint()
-            stop_now = config.stop_after_iterations is not None and done_here() >= config.stop_after_iterations
-            if (flag.stop or stop_now) and not finished():
-                interrupted = True
-                break
-        # the end, still under the handlers: a stop signal now is recorded, a second one stops at once
-        checkpoint()
-        writer.close()
-        (run_dir / MEMORY_SNAPSHOT_FILE).write_text(json.dumps(memory_snapshot(agent.memory, agent.store,
-                                                                               agent.iteration), indent=1))
-        files.close()
-        done = not interrupted and agent.trial >= config.trials
-        if done:
-            (run_dir / DONE_FILE).write_text(f"{done_here()} iterations, {agent.trial} trials\n")
-        for observer in observers:
-            observer.on_run_end()
+    try:
+        with _signal_handlers(flag):
+            while not finished():
+                step = agent.step(world)
+                counts = _counts(agent)
+                files.write("iterations", _iteration_row(step, counts))
+                for event in step.events:
+                    files.write("events", json.dumps(dataclasses.asdict(event)) + "\n")
+                if observers:
+                    record = _record(step, agent, counts)
+                    for observer in observers:
+                        observer.on_iteration(record)
+                        for event in step.events:
+                            observer.on_memory_event(event)
+                if step.trial_ended:
+                    trial = TrialRecord(step.iteration, step.trial, step.iteration_in_trial, step.finished)
+                    files.write("trials",
+                                f"{trial.iteration},{trial.trial},{trial.iterations},{int(trial.finished)}\n")
+                    for observer in observers:
+                        observer.on_trial_end(trial)
+                    if progress is not None:
+                        progress(agent.trial, config.trials)
+                    if agent.trial % config.checkpoint_every_trials == 0:
+                        checkpoint()
+                stop_after = config.stop_after_iterations
+                stop_now = stop_after is not None and done_here() >= stop_after
+                if (flag.stop or stop_now) and not finished():
+                    interrupted = True
+                    break
+            # the end, still under the handlers: a stop signal now is recorded, a second one stops at once
+            checkpoint()
+            writer.close()
+            (run_dir / MEMORY_SNAPSHOT_FILE).write_text(json.dumps(memory_snapshot(agent.memory, agent.store,
+                                                                                   agent.iteration), indent=1))
+            files.close()
+            done = not interrupted and agent.trial >= config.trials
+            if done:
+                (run_dir / DONE_FILE).write_text(f"{done_here()} iterations, {agent.trial} trials\n")
+            for observer in observers:
+                observer.on_run_end()
+    except BaseException:  # a full disk, a second stop signal, ...: the last committed checkpoint stays whole
+        files.abandon()
+        writer.abandon()
+        raise
     training_s = agent.store.bank.train_seconds - training_before if isinstance(agent.store, PerceptualClassStore) \
         else 0.0
     return RunResult(run_dir, done_here(), agent.trial, done, interrupted, writer.seconds, training_s, flag.signum)
@@ -551,5 +568,12 @@ def read_run_config(run_dir: str | Path) -> dict[str, Any]:
     path = folder / CONFIG_FILE
     if not path.is_file():
         raise RunFolderMissingError(f"resume={str(folder)!r}: not a run folder (no {CONFIG_FILE})")
-    data: dict[str, Any] = json.loads(path.read_text())
+    try:
+        data = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as error:  # JSONDecodeError is a ValueError
+        raise RunFolderDamagedError(f"resume={str(folder)!r}: {path} is not valid JSON ({error}); put the "
+                                    "run's config.json back, or start the run anew with --overwrite") from None
+    if not isinstance(data, dict) or not {"seed", "trials", "architecture"} <= set(data):
+        raise RunFolderDamagedError(f"resume={str(folder)!r}: {path} is not a run config (no seed, trials and "
+                                    "architecture); put the run's config.json back")
     return data

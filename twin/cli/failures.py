@@ -19,7 +19,7 @@ _ADVICE = {
     errno.ENOTDIR: "a part of the path is a file, not a folder: choose another path",
     errno.EISDIR: "is a folder, a file was expected",
     errno.EEXIST: "already exists and is not a folder: choose another path",
-    errno.ENOENT: "no such file or folder",
+    errno.ENOENT: "no such file or folder (or none can be made there): choose another path",
     errno.ENAMETOOLONG: "the name is too long",
     errno.EIO: "input/output error of the device: check the disk",
 }

@@ -436,14 +436,33 @@ def _run_ray(todo: Sequence[Task], function: Callable[[Task], object], config: E
                 reporter.runs_done += 1
             reporter.refresh()
     except KeyboardInterrupt:
-        LOG.warning("interrupted: the runs are writing their checkpoints ...")
-        for ref in remaining:
-            ray.cancel(ref, force=False)
-        ray.wait(remaining, num_returns=len(remaining), timeout=60.0)
+        _stop_ray_tasks(ray, remaining, config.stop_wait_s)
+        raise
     finally:
         if started_here and config.ray_address == LOCAL_RAY:
             ray.shutdown()
     return failures
+
+
+def _stop_ray_tasks(ray: Any, refs: Sequence[Any], wait_s: float) -> None:
+    """Cancels the unfinished tasks (a running run gets a KeyboardInterrupt: it checkpoints and returns) and waits
+    at most ``wait_s`` for them; a second stop signal, or the time running out, cancels them by force."""
+    again = _Again()
+    previous = {signum: signal.signal(signum, again) for signum in STOP_SIGNALS} \
+        if threading.current_thread() is threading.main_thread() else {}
+    try:
+        LOG.warning("stopping: the running runs write their checkpoints (a second Ctrl-C stops them at once) ...")
+        for ref in refs:
+            ray.cancel(ref, force=False)
+        deadline = time.monotonic() + wait_s
+        left = list(refs)
+        while left and not again.seen and time.monotonic() < deadline:
+            _, left = ray.wait(left, num_returns=len(left), timeout=0.2)
+        for ref in left:
+            ray.cancel(ref, force=True)
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
 
 
 def _ray_error_text(error: BaseException) -> str:

@@ -353,6 +353,11 @@ def load_study(path: str | Path, trials: int | None = None, seeds: Sequence[int]
         data = tomllib.loads(source.read_text())
     except tomllib.TOMLDecodeError as error:
         raise StudyError(f"study={str(source)!r}: not valid TOML ({error})") from None
+    except UnicodeDecodeError as error:
+        raise StudyError(f"study={str(source)!r}: not a text file (byte {error.start} is not UTF-8); give a "
+                         "study TOML file") from None
+    except OSError as error:
+        raise StudyError(f"study={str(source)!r}: cannot be read ({error.strerror})") from None
     return parse_study(data, source, trials, seeds)
 
 

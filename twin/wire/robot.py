@@ -57,12 +57,13 @@ def robot_world_maker(robot: str, connect_timeout_s: float = 10.0) -> Callable[[
 
 
 def run_on_robot(config: Any, run: Callable[[Any], Any], report: Callable[[Any], int]) -> int:
-    """Runs ``run(config)``; a lost or missing link ends it with one line on stderr and exit code 3."""
+    """Runs ``run(config)``: no body at the endpoint is one line on stderr and exit code 1 (like any bad input);
+    a link lost mid-run is one line and exit code 3."""
     try:
         return report(run(config))
     except DriverTimeout as error:
         print(f"emdb run: {error}", file=sys.stderr)
-        return 3
+        return 1
     except DriverDisconnected as error:
         folder = config.resume or config.out or "the run folder"
         print(f"emdb run: {error}; stopped with the checkpoint of the last finished trial in {folder}; "
