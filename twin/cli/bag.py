@@ -9,9 +9,9 @@ from typing import Any
 
 def _inspect(args: argparse.Namespace) -> int:
     from logs.inspect import describe_bag
-    from logs.reader import open_bag
+    from logs.reader import verify_bag
 
-    print(describe_bag(open_bag(Path(args.bag))))
+    print(describe_bag(verify_bag(Path(args.bag))))  # every chunk read and every message decoded first
     return 0
 
 
@@ -46,8 +46,10 @@ def _replay(args: argparse.Namespace) -> int:
 def register(subparsers: Any) -> None:
     """Adds the ``inspect``, ``plot`` and ``replay`` subcommands."""
     inspect = subparsers.add_parser(
-        "inspect", help="print a bag's topics, message counts, duration and run metadata",
-        description="Reads every closed segment of a bag folder written by `emdb run --bag` and prints its "
+        "inspect", help="check a bag (every chunk and message read) and print its topics, message counts, "
+                        "duration and run metadata",
+        description="Reads every closed segment of a bag folder written by `emdb run --bag` (every chunk "
+                    "decompressed, every message decoded: a damaged one is an error) and prints its "
                     "topics, message counts, bag-time duration, the run's condition, seed and config.")
     inspect.add_argument("bag", help="bag folder")
     inspect.set_defaults(func=_inspect)

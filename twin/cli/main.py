@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import argparse
 import logging
+import os
+import signal
 import sys
 from collections.abc import Sequence
 
@@ -79,6 +81,9 @@ def _main(argv: Sequence[str] | None) -> int:
     except user_errors() as error:
         print(f"emdb {args.command}: {error}", file=sys.stderr)
         return 1
+    except BrokenPipeError:  # the reader of stdout left (emdb inspect BAG | head): nothing to say, to no one
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return exit_code(signal.SIGPIPE)
     except OSError as error:
         from twin.cli.failures import os_error_line
 

@@ -137,3 +137,21 @@ def test_a_robot_that_is_not_there_is_bad_input(tmp_path: Path) -> None:
     done = emdb("run", "--robot", "zenoh:tcp/127.0.0.1:9", "--trials", "1", "--out", str(tmp_path / "r"),
                 "--no-progress")
     one_line_error(done, "run", "tcp/127.0.0.1:9")
+
+
+def test_inspect_reads_every_chunk_of_a_bag(tmp_path: Path) -> None:
+    bag = tmp_path / "bag"
+    assert emdb("run", "--condition", "baseline", "--trials", "6", "--out", str(tmp_path / "r"), "--bag", str(bag),
+                "--no-progress").returncode == 0
+    assert emdb("inspect", str(bag)).returncode == 0
+    [mcap] = bag.glob("*/*.mcap")
+    from mcap.reader import make_reader
+
+    with mcap.open("rb") as handle:
+        chunks = make_reader(handle).get_summary().chunk_indexes  # type: ignore[union-attr]
+    assert chunks and all(chunk.compression == "zstd" for chunk in chunks)
+    data = bytearray(mcap.read_bytes())
+    middle = chunks[-1].chunk_start_offset + chunks[-1].chunk_length // 2  # the summary still reads
+    data[middle:middle + 64] = bytes(64)
+    mcap.write_bytes(bytes(data))
+    one_line_error(emdb("inspect", str(bag)), "inspect", mcap.name)
