@@ -17,7 +17,8 @@ same files (the runs are deterministic given their seed).
   is atomic even against a kill). No worker outlives the parent: each gets SIGTERM when the parent dies.
 * ``ray``: every run is one Ray task (``num_cpus=1``) with ``max_retries=retries``, so Ray restarts a run whose
   worker died. ``ray_address="local"`` starts a private Ray instance on this machine (dashboard off, bound to
-  the loopback interface, ``jobs`` CPUs); any other address joins that cluster (the run folders must then lie on
+  loopback only, token authentication with a private token: :func:`start_ray`, ``jobs`` CPUs);
+  any other address joins that cluster (the run folders must then lie on
   a file system every node sees). Ray is an optional extra (``pip install 'emdb-twin[ray]'``).
 
 Progress goes to a callback (runs done, runs in all, trials done, trials in all), read from each run's
@@ -29,8 +30,10 @@ from __future__ import annotations
 import logging
 import multiprocessing
 import os
+import secrets
 import signal
 import sys
+import tempfile
 import threading
 import time
 import traceback
@@ -392,14 +395,64 @@ def _ray_body(function: Callable[[Any], object], spec: Any) -> None:
     function(spec)
 
 
+#: The environment variables of Ray's token authentication (Ray 2.52 and later; the default from Ray 2.61).
+RAY_AUTH_MODE_VARIABLE = "RAY_AUTH_MODE"
+RAY_AUTH_TOKEN_VARIABLE = "RAY_AUTH_TOKEN"
+RAY_AUTH_TOKEN_PATH_VARIABLE = "RAY_AUTH_TOKEN_PATH"
+
+
+#: Ray's switch for clusters (named for Windows and macOS, read on Linux too): at 0 Ray takes 127.0.0.1 as the
+#: node address instead of turning it into this machine's network address, and then its GCS, raylet, object
+#: manager and worker gRPC servers and its runtime-env agent bind 127.0.0.1 instead of every interface.
+RAY_CLUSTER_VARIABLE = "RAY_ENABLE_WINDOWS_OR_OSX_CLUSTER"
+
+
+def _loopback_ray() -> None:
+    """Makes the local Ray instance about to start bind loopback only (:data:`RAY_CLUSTER_VARIABLE`).
+
+    The variable is set for this process and every process it starts; Ray reads it when ``ray`` is first
+    imported, so if that happened already, the constant it was read into is set as well.
+    """
+    os.environ[RAY_CLUSTER_VARIABLE] = "0"
+    constants = sys.modules.get("ray._private.ray_constants")
+    if constants is not None:
+        constants.ENABLE_RAY_CLUSTER = False  # type: ignore[attr-defined]
+
+
+def _private_ray_token() -> None:
+    """Gives the local Ray instance about to start a token of its own: token authentication on
+    (``RAY_AUTH_MODE=token``, whatever the environment said) and a fresh random token in a file only this user
+    can read (``RAY_AUTH_TOKEN_PATH``; ``RAY_AUTH_TOKEN`` is dropped, it would take precedence). Every process of
+    the instance inherits these variables from this driver.
+
+    Why: a local instance binds loopback only (:func:`_loopback_ray`), but any user of this machine can reach
+    loopback, and without a token anyone reaching a port could run code here. With it, a request without the
+    token is refused.
+    """
+    folder = Path(tempfile.mkdtemp(prefix="emdb-ray-"))  # mode 0700
+    token = folder / "auth_token"
+    descriptor = os.open(token, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600)
+    with os.fdopen(descriptor, "w") as handle:
+        handle.write(secrets.token_hex(32))
+    os.environ[RAY_AUTH_MODE_VARIABLE] = "token"
+    os.environ[RAY_AUTH_TOKEN_PATH_VARIABLE] = str(token)
+    os.environ.pop(RAY_AUTH_TOKEN_VARIABLE, None)
+
+
 def start_ray(config: ExecutorConfig) -> Any:
     """Starts (``ray_address="local"``) or joins the Ray instance of ``config``; returns the ``ray`` module.
 
-    A local instance has the dashboard off, listens on 127.0.0.1 only, has ``jobs`` CPUs and gives its workers
-    the driver's import path. Every worker gets the one-thread variables and the BLAS kernel pin (read from this
-    machine's CPU: a remote cluster's nodes need the same AVX-512 subsets). Raises :class:`RayMissingError` when
-    Ray is not installed.
+    A local instance has the dashboard off, listens on 127.0.0.1 only (:func:`_loopback_ray`: Ray 2.61 turns
+    ``_node_ip_address="127.0.0.1"`` into the machine's network address and then listens on every interface),
+    uses token authentication with a token of its own (:func:`_private_ray_token`), has ``jobs`` CPUs and gives
+    its workers the driver's import path. Every worker gets the one-thread
+    variables and the BLAS kernel pin (read from this machine's CPU: a remote cluster's nodes need the same
+    AVX-512 subsets). Joining a cluster takes its security from the cluster and this environment
+    (``RAY_AUTH_MODE``, ``RAY_AUTH_TOKEN_PATH``; ``docs/scaling.md``). Raises :class:`RayMissingError` when Ray is
+    not installed.
     """
+    if config.ray_address == LOCAL_RAY:
+        _loopback_ray()
     ray = _ray_module()
     if ray.is_initialized():
         return ray
@@ -408,6 +461,7 @@ def start_ray(config: ExecutorConfig) -> Any:
         env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p and Path(p).is_dir())
     runtime_env = {"env_vars": env}
     if config.ray_address == LOCAL_RAY:
+        _private_ray_token()
         ray.init(num_cpus=config.worker_count, include_dashboard=False, _node_ip_address="127.0.0.1",
                  runtime_env=runtime_env, log_to_driver=False, configure_logging=False)
     else:
