@@ -174,8 +174,22 @@ class PyBulletDriver(DriverContextMixin):
         return self._limits.subset(chosen)
 
     def time_s(self) -> float:
-        """Simulated seconds since the driver was made."""
+        """Simulated seconds since the driver was made (or since the time it continues, :meth:`continue_time`)."""
         return self._steps * self.config.time_step_s
+
+    @property
+    def step_count(self) -> int:
+        """Physics steps taken so far (the simulated clock in steps)."""
+        return self._steps
+
+    def continue_time(self, steps: int) -> None:
+        """Sets the simulated clock to ``steps`` physics steps, as a resumed run continues the clock of the run it
+        resumes (its bag's stamps go on from there); the time listeners count from the new time."""
+        if steps < self._steps:
+            raise ValueError(f"continue_time(steps={steps}): the clock is at {self._steps} steps; it only moves on")
+        self._steps = int(steps)
+        for entry in self._listeners:
+            entry[2] = self.time_s()
 
     @property
     def control_period_s(self) -> float:

@@ -371,7 +371,8 @@ class EmbodiedWorld(TaskWorld):
 
     # ----------------------------------------------------------------- state
     def get_state(self) -> dict[str, Any]:
-        """Returns fruits (spec and pose), grasps, scale, light, robot joints and task bookkeeping."""
+        """Returns fruits (spec and pose), grasps, scale, light, robot joints, task bookkeeping and the simulated
+        clock (in physics steps)."""
         detections = {d.name: d for d in self.driver.detect()}
         fruits = []
         for name, (_, spec) in self.scene.fruits.items():
@@ -389,10 +390,12 @@ class EmbodiedWorld(TaskWorld):
             "task": self.task.get_state(),
             "laid_on_scale": sorted(self.laid_on_scale),
             "failed_picks": [self.failed_picks.fruit, self.failed_picks.count],
+            "sim_steps": self.driver.step_count,
         }
 
     def set_state(self, state: dict[str, Any]) -> None:
-        """Restores a state from :meth:`get_state`: joints, scale, fruit poses, grasps, light and bookkeeping."""
+        """Restores a state from :meth:`get_state`: joints, scale, fruit poses, grasps, light, bookkeeping, and the
+        simulated clock when it is ahead of this world's (so a resumed run's time, and its bag, go on)."""
         self.driver.release_all()
         remove_fruits(self.scene)
         move_scale(self.scene, *state["scale_xy_m"])
@@ -408,6 +411,8 @@ class EmbodiedWorld(TaskWorld):
                 self.driver.restore_grasp(side, held)
         self.driver.set_button_light(bool(state["button_light"]))
         self.restore_bookkeeping(state)
+        if int(state.get("sim_steps", 0)) > self.driver.step_count:  # the clock goes on (a resumed run's bag)
+            self.driver.continue_time(int(state["sim_steps"]))
 
     def restore_bookkeeping(self, state: dict[str, Any]) -> None:
         """Restores the task's bookkeeping, the reset's scale fruits and the failed-pick count of ``state``."""
