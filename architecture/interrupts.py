@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import signal
 import threading
+from collections.abc import Callable
 from types import FrameType
-from typing import Final
+from typing import Any, Final
 
 #: The signals that ask a job to stop (SIGINT: Ctrl-C; SIGTERM: ``kill``; SIGHUP: the terminal closed).
 STOP_SIGNALS: Final[tuple[signal.Signals, ...]] = (signal.SIGINT, signal.SIGTERM, signal.SIGHUP)
@@ -56,11 +57,25 @@ def _raise(signum: int, frame: FrameType | None) -> None:
     raise Interrupted(signum)
 
 
-def raise_on_stop_signals() -> None:
-    """Makes every stop signal raise :class:`Interrupted` in the main thread (no-op in another thread)."""
-    if threading.current_thread() is threading.main_thread():
-        for signum in STOP_SIGNALS:
-            signal.signal(signum, _raise)
+#: A signal disposition as ``signal.signal`` returns it.
+Handler = Callable[[int, FrameType | None], Any] | int | None
+
+
+def raise_on_stop_signals() -> dict[int, Handler]:
+    """Makes every stop signal raise :class:`Interrupted` in the main thread (no-op in another thread).
+
+    Returns:
+        The handlers it replaced (for :func:`restore_handlers`).
+    """
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {int(signum): signal.signal(signum, _raise) for signum in STOP_SIGNALS}
+
+
+def restore_handlers(previous: dict[int, Handler]) -> None:
+    """Puts back handlers that :func:`raise_on_stop_signals` replaced."""
+    for signum, handler in previous.items():
+        signal.signal(signum, handler)
 
 
 def ignore_stop_signals() -> None:

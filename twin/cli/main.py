@@ -17,7 +17,14 @@ import signal
 import sys
 from collections.abc import Sequence
 
-from architecture.interrupts import exit_code, ignore_stop_signals, raise_on_stop_signals, signal_name, signum_of
+from architecture.interrupts import (
+    exit_code,
+    ignore_stop_signals,
+    raise_on_stop_signals,
+    restore_handlers,
+    signal_name,
+    signum_of,
+)
 from architecture.runtime import configure_process
 
 
@@ -50,16 +57,19 @@ def user_errors() -> tuple[type[Exception], ...]:
 def main(argv: Sequence[str] | None = None) -> int:
     """Parses ``argv`` and runs the chosen subcommand; returns its exit code."""
     configure_process()
-    raise_on_stop_signals()
+    previous = raise_on_stop_signals()
     try:
         code = _main(argv)
-        ignore_stop_signals()  # the command is over: a signal now would only garble the exit
-        return code
     except KeyboardInterrupt as error:  # before a command took over (parsing, imports) or not caught by it
         ignore_stop_signals()
         command = _command_of(argv)
         print(f"emdb{command}: interrupted by {signal_name(signum_of(error))}", file=sys.stderr)
-        return exit_code(signum_of(error))
+        code = exit_code(signum_of(error))
+    if argv is None:  # the console script: the command is over, a signal now would only garble the exit
+        ignore_stop_signals()
+    else:  # called in-process (tests, scripts): the caller's handlers come back
+        restore_handlers(previous)
+    return code
 
 
 def _command_of(argv: Sequence[str] | None) -> str:
