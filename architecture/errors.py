@@ -17,3 +17,11 @@ class ClassifierConfigError(ArchitectureConfigError):
 
 class RunFolderMissingError(ArchitectureError, FileNotFoundError):
     """A run folder (or the checkpoint inside it) that should exist does not."""
+
+
+class RunFolderExistsError(ArchitectureError, FileExistsError):
+    """A new run was asked into a folder that already holds a run (resume it, or start anew on purpose)."""
+
+
+class RunFolderDamagedError(ArchitectureError, ValueError):
+    """A file of a run folder cannot be read as what it should be (garbled JSON, say); names the file."""

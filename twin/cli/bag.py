@@ -9,9 +9,9 @@ from typing import Any
 
 def _inspect(args: argparse.Namespace) -> int:
     from logs.inspect import describe_bag
-    from logs.reader import open_bag
+    from logs.reader import verify_bag
 
-    info = open_bag(Path(args.bag))
+    info = verify_bag(Path(args.bag))  # every chunk read and every message decoded first
     print(describe_bag(info))
     if args.urdf:
         from logs.inspect import robot_description_of
@@ -52,9 +52,11 @@ def _replay(args: argparse.Namespace) -> int:
 def register(subparsers: Any) -> None:
     """Adds the ``inspect``, ``plot`` and ``replay`` subcommands."""
     inspect = subparsers.add_parser(
-        "inspect", help="print a bag's topics, message counts, duration and run metadata",
-        description="Reads every closed file of a bag written by `emdb run --bag` (the folder, or one file) and "
-                    "prints its topics, message counts, bag-time duration, the run's condition, seed and config.")
+        "inspect", help="check a bag (every chunk and message read) and print its topics, message counts, "
+                        "duration and run metadata",
+        description="Reads every closed file of a bag written by `emdb run --bag` (the folder, or one file; every "
+                    "chunk decompressed, every message decoded: a damaged one is an error) and prints its topics, "
+                    "message counts, bag-time duration, the run's condition, seed and config.")
     inspect.add_argument("bag", help="bag folder, or one .mcap/.db3 file of it")
     inspect.add_argument("--urdf", default=None, metavar="FILE",
                          help="also write the bag's /robot_description to FILE (for ROS 1 rviz, which reads the "

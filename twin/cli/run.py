@@ -3,18 +3,24 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from architecture.checkpoint import read_loop
 from architecture.config import CONDITION_NAMES
+from architecture.errors import ArchitectureError
 from architecture.events import RunObserver
+from architecture.interrupts import exit_code, ignore_stop_signals, signal_name, signum_of
 from architecture.run import RunResult
+from architecture.run_files import DONE_FILE, MEMORY_DIR, has_checkpoint
+from twin.cli.failures import interrupted_line, is_disk_full, os_error_line
 from twin.cli.progress import Progress
 from twin.env.factory import WORLD_NAMES
 from twin.experiment.run_folder import read_trials
-from twin.experiment.runs import RunSpec, execute_run
+from twin.experiment.runs import RunSpec, check_resume_flags, execute_run, resolve_condition
 from twin.world.base import World
 from twin.world.config import LAYOUT_NAMES
 
@@ -27,8 +33,8 @@ class RunCommandConfig:
     """Arguments of ``emdb run``: the run's fields (see :class:`twin.experiment.runs.RunSpec`) and the CLI's own.
 
     Attributes:
-        condition, seed, trials, out, resume, world, max_iterations, memory, extend, layout, restart_curriculum:
-            as :class:`RunSpec`.
+        condition, seed, trials, out, resume, world, max_iterations, memory, extend, layout, restart_curriculum,
+            overwrite: as :class:`RunSpec`.
         progress: show progress (a bar on a terminal, sparse lines otherwise).
         bag: record the run as one ROS 2 bag in this folder, split into files ("" = no bag; see ``logs.recorder``).
         bag_storage: bag storage, ``mcap`` (zstd chunks) or ``sqlite3``.
@@ -60,13 +66,15 @@ class RunCommandConfig:
     camera_rate_hz: float = 0.1
     robot: str = ""
     view: str = ""
+    overwrite: bool = False
 
     @property
     def spec(self) -> RunSpec:
         """The run itself (validated when built)."""
         return RunSpec(condition=self.condition, seed=self.seed, trials=self.trials, out=self.out,
                        resume=self.resume, world=self.world, max_iterations=self.max_iterations, memory=self.memory,
-                       extend=self.extend, layout=self.layout, restart_curriculum=self.restart_curriculum)
+                       extend=self.extend, layout=self.layout, restart_curriculum=self.restart_curriculum,
+                       overwrite=self.overwrite)
 
     def __post_init__(self) -> None:
         _ = self.spec
@@ -130,30 +138,86 @@ def _run(config: RunCommandConfig, view: Any) -> RunResult:
         return execute_run(spec, _observers_for(config, view), progress.update)
 
 
+#: The flags of a new run that a resume takes from the run folder instead (each defaults to None when not given).
+RUN_FLAGS = ("condition", "seed", "out", "world", "layout", "memory", "max_iterations")
+
+
 def config_from_args(args: argparse.Namespace) -> RunCommandConfig:
-    """Converts the parsed arguments into a :class:`RunCommandConfig`."""
+    """Converts the parsed arguments into a :class:`RunCommandConfig`.
+
+    Raises:
+        ConfigError: with ``--resume``, a run flag (``--condition``, ``--seed``, ...) that conflicts with the run.
+    """
+    defaults = RunCommandConfig()
+    given = {name: getattr(args, name) for name in RUN_FLAGS if getattr(args, name) is not None}
+    if args.restart_curriculum:
+        given["restart_curriculum"] = True
+    if args.overwrite:
+        given["overwrite"] = True
+    if args.resume:
+        check_resume_flags(args.resume, given)
+    values = {name: given.get(name, getattr(defaults, name)) for name in RUN_FLAGS}
     trials = args.trials if args.trials is not None else RunSpec().trials
-    return RunCommandConfig(condition=args.condition, seed=args.seed, trials=trials, out=args.out or "",
-                            resume=args.resume or "", world="twin" if args.robot else args.world,
-                            max_iterations=args.max_iterations,
-                            memory=args.memory or "", extend=bool(args.resume) and args.trials is not None,
-                            layout=args.layout or "", restart_curriculum=args.restart_curriculum,
+    return RunCommandConfig(condition=values["condition"], seed=values["seed"], trials=trials, out=values["out"],
+                            resume=args.resume or "", world="twin" if args.robot else values["world"],
+                            max_iterations=values["max_iterations"],
+                            memory=values["memory"], extend=bool(args.resume) and args.trials is not None,
+                            layout=values["layout"], restart_curriculum=args.restart_curriculum,
+                            overwrite=args.overwrite,
                             progress=args.progress, bag=args.bag or "", bag_storage=args.bag_storage,
                             bag_segment_trials=args.bag_segment_trials, bag_version=args.bag_version,
                             camera_rate_hz=args.camera_rate, robot=args.robot or "", view=args.view or "")
 
 
+def _run_dir_of(config: RunCommandConfig) -> Path:
+    """The run folder ``config`` writes (as :attr:`architecture.run.RunConfig.run_dir` names it)."""
+    if config.resume or config.out:
+        return Path(config.resume or config.out)
+    name = config.condition if config.condition in CONDITION_NAMES else resolve_condition(config.condition).name
+    return Path("runs") / f"{name}_seed{config.seed}"
+
+
+def _saved_state(run_dir: Path) -> str:
+    """What the run folder holds now, for the message of a stopped run (only what is on disk)."""
+    if (run_dir / DONE_FILE).is_file():
+        return f"{run_dir} holds the complete run"
+    if has_checkpoint(run_dir / MEMORY_DIR):
+        try:
+            trials = f" (trial {int(read_loop(run_dir / MEMORY_DIR)['agent']['trial'])})"
+        except (ArchitectureError, OSError, ValueError, KeyError):
+            trials = ""
+        return f"{run_dir} keeps its last checkpoint{trials}: continue with emdb run --resume {run_dir}"
+    return f"no checkpoint was written to {run_dir} yet: nothing to resume, start the run again"
+
+
 def _main(args: argparse.Namespace) -> int:
     config = config_from_args(args)
-    if config.robot:
-        from twin.wire.robot import run_on_robot
+    run_dir = _run_dir_of(config)
+    try:
+        if config.robot:
+            from twin.wire.robot import run_on_robot
 
-        return run_on_robot(config, run_command, _report)
-    return _report(run_command(config))
+            return run_on_robot(config, run_command, _report)
+        return _report(run_command(config))
+    except KeyboardInterrupt as error:  # a second stop signal, or one before the run loop took over
+        ignore_stop_signals()
+        print(f"emdb run: {interrupted_line(signum_of(error), _saved_state(run_dir))}", file=sys.stderr)
+        return exit_code(signum_of(error))
+    except OSError as error:
+        if not is_disk_full(error):
+            raise
+        print(f"emdb run: {os_error_line(error)}; {_saved_state(run_dir)}", file=sys.stderr)
+        return 1
 
 
 def _report(result: RunResult) -> int:
-    state = "done" if result.done else ("interrupted (resume with --resume)" if result.interrupted else "stopped")
+    """Prints how the run ended; returns 0 for a run that ended by itself, 128 + the signal for a stopped one."""
+    if result.done:
+        state = "done"
+    elif result.stop_signal is not None:
+        state = f"interrupted by {signal_name(result.stop_signal)} (resume with --resume {result.run_dir})"
+    else:
+        state = "interrupted (resume with --resume)" if result.interrupted else "stopped"
     print(f"{result.run_dir}: {result.trials} trials, {result.iterations} iterations, {state}")
     trials_file = Path(result.run_dir) / "trials.csv"
     if trials_file.exists():
@@ -161,7 +225,7 @@ def _report(result: RunResult) -> int:
         if iterations.size:
             last = iterations[-LAST_TRIALS:]
             print(f"mean iterations per trial over the last {last.size} trials: {last.mean():.2f}")
-    return 0
+    return 0 if result.stop_signal is None else exit_code(result.stop_signal)
 
 
 def register(subparsers: Any) -> None:
@@ -172,17 +236,22 @@ def register(subparsers: Any) -> None:
         description="Runs one condition until --trials trials, writing a run folder (config.json, trials.csv, "
                     "iterations.csv, memory.json, events.jsonl, memory/). Ctrl-C checkpoints; --resume continues "
                     "(with --trials N above the run's target it extends the run).")
-    parser.add_argument("--condition", default=defaults.condition,
-                        help=f"{', '.join(CONDITION_NAMES)} or a condition TOML file (default: %(default)s)")
-    parser.add_argument("--seed", type=int, default=defaults.seed, help="run seed (default: %(default)s)")
+    parser.add_argument("--condition", default=None,
+                        help=f"{', '.join(CONDITION_NAMES)} or a condition TOML file (default: {defaults.condition})")
+    parser.add_argument("--seed", type=int, default=None, help=f"run seed (default: {defaults.seed})")
     parser.add_argument("--trials", type=int, default=None,
                         help=f"trial target (default: {defaults.trials}; with --resume: the run's own)")
-    parser.add_argument("--out", default="", help="run folder (default: runs/<condition>_seed<N>)")
-    parser.add_argument("--resume", default="", metavar="RUN_DIR", help="continue the run in RUN_DIR")
-    parser.add_argument("--world", choices=WORLD_NAMES, default=defaults.world,
-                        help="world (default: %(default)s)")
+    parser.add_argument("--out", default=None,
+                        help="run folder (default: runs/<condition>_seed<N>); one that holds a run is refused")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="start anew in --out even when it holds a run (that run's files are deleted)")
+    parser.add_argument("--resume", default="", metavar="RUN_DIR",
+                        help="continue the run in RUN_DIR (as it was made: --condition, --seed, ... that differ "
+                             "from the run's are refused)")
+    parser.add_argument("--world", choices=WORLD_NAMES, default=None,
+                        help=f"world (default: {defaults.world})")
     parser.add_argument("--max-iterations", type=int, default=None, help="iteration cap (default: none)")
-    parser.add_argument("--memory", default="", metavar="DIR",
+    parser.add_argument("--memory", default=None, metavar="DIR",
                         help="start from the memory/ folder DIR (or a run folder) on this world; the run "
                              "continues at the memory's iteration count and curriculum stage, trials counted afresh")
     parser.add_argument("--restart-curriculum", action="store_true",

@@ -16,8 +16,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from architecture.run import read_run_config
+from architecture.run_files import CONFIG_FILE
 from twin.errors import ConfigError, TwinError, check_int
-from twin.experiment.executor import ExecutorConfig, pending, run_tasks
+from twin.experiment.executor import ExecutorConfig, describe_runs, pending, run_tasks
 from twin.experiment.report import CONDITION_ORDER, AnalysisConfig
 from twin.experiment.run_folder import is_done, load_run, run_folder_name
 from twin.experiment.runs import run_one
@@ -114,6 +116,27 @@ def plan_runs(config: ReproduceConfig) -> list[RunSpec]:
             for condition in config.conditions for seed in range(config.seeds)]
 
 
+def check_run_folders(specs: Sequence[RunSpec]) -> None:
+    """Refuses run folders made with another condition, seed or trial target (a reused ``--out``).
+
+    Such a folder would otherwise be resumed to its own target, or skipped as done, and analysed as this
+    reproduction's run.
+
+    Raises:
+        ReproductionError: naming the first mismatching folder, the saved and the planned value.
+    """
+    for spec in specs:
+        if not (spec.run_dir / CONFIG_FILE).is_file():
+            continue
+        saved = read_run_config(spec.run_dir)
+        planned = {"condition": spec.condition, "seed": spec.seed, "trials": spec.trials}
+        found = {"condition": saved.get("condition"), "seed": saved.get("seed"), "trials": saved.get("trials")}
+        for key, value in planned.items():
+            if found[key] != value:
+                raise ReproductionError(f"{spec.run_dir}: made with {key}={found[key]!r}, this reproduction has "
+                                        f"{key}={value!r}; use another --out (or the same settings)")
+
+
 def pending_runs(specs: Sequence[RunSpec]) -> list[RunSpec]:
     """The runs whose folder has no ``DONE`` marker (new or interrupted runs)."""
     return pending(specs)
@@ -141,6 +164,7 @@ def reproduce(config: ReproduceConfig, run_function: RunFunction = execute_run,
     from twin.experiment.analysis import analyse  # matplotlib loads only when a reproduction runs
 
     specs = plan_runs(config)
+    check_run_folders(specs)
     config.runs_dir.mkdir(parents=True, exist_ok=True)
     started = time.perf_counter()
     failures = run_all(specs, config.worker_count, run_function, progress=progress, ray_address=config.ray_address)
@@ -151,9 +175,7 @@ def reproduce(config: ReproduceConfig, run_function: RunFunction = execute_run,
     failed = {spec.run_dir for spec, _ in failures}
     stopped = [spec for spec in specs if not is_done(spec.run_dir) and spec.run_dir not in failed]
     if stopped:
-        raise ReproductionError(
-            f"{len(stopped)} of {len(specs)} runs stopped before their trial target (interrupted); each kept a "
-            "checkpoint and resumes where it stopped when the same command runs again")
+        raise ReproductionError(f"runs stopped before their trial target: {describe_runs([s.run_dir for s in specs])}")
     if not completed:
         raise ReproductionError("no run completed: " + "; ".join(f"{s.run_dir.name}: {e}" for s, e in failures))
     outputs = analyse(completed, config.out_dir, config.trials, config.analysis)
