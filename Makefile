@@ -15,7 +15,7 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[dev,ray]'
 	touch $(STAMP)
 
-## The main job: the paper's experiment (3 conditions x 10 seeds x 750 trials: 4 min 33 s on an idle 2-core machine), ending with Fig. 4.
+## The main job: the paper's experiment (3 conditions x 10 seeds x 750 trials, one worker per core; times in docs/benchmarks.md), ending with Fig. 4.
 reproduce: $(STAMP)
 	$(BIN)/emdb reproduce --out runs/reproduction
 
