@@ -29,7 +29,6 @@ EXP_OVERFLOW: Final = 709.782712893384
 EXP_UNDERFLOW: Final = -745.1332191019412
 #: 1 / n! for n = 13 .. 0, highest degree first (Horner's order).
 _TAYLOR: Final = tuple(1.0 / math.factorial(n) for n in range(13, -1, -1))
-_C13, _C12, _C11, _C10, _C9, _C8, _C7, _C6, _C5, _C4, _C3, _C2, _C1, _C0 = _TAYLOR
 
 
 def exp(x: float) -> float:
@@ -42,20 +41,9 @@ def exp(x: float) -> float:
         return 0.0
     k = math.floor(x * INV_LN2 + 0.5)
     r = (x - k * LN2_HI) - k * LN2_LO
-    p = _C13
-    p = p * r + _C12
-    p = p * r + _C11
-    p = p * r + _C10
-    p = p * r + _C9
-    p = p * r + _C8
-    p = p * r + _C7
-    p = p * r + _C6
-    p = p * r + _C5
-    p = p * r + _C4
-    p = p * r + _C3
-    p = p * r + _C2
-    p = p * r + _C1
-    p = p * r + _C0
+    p = _TAYLOR[0]
+    for coefficient in _TAYLOR[1:]:  # Horner's rule, highest degree first
+        p = p * r + coefficient
     return math.ldexp(p, int(k))
 
 
