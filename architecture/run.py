@@ -2,9 +2,9 @@
 
 ``run(config, world)`` drives an :class:`~architecture.agent.Agent` until ``config.trials`` trials are done (or
 ``max_iterations``), writing the run folder of ``docs/contracts.md``. The caller builds the world; for an exact
-resume the world must draw from the generator handed to :func:`run` (``run_rng(seed)``). SIGINT/SIGTERM finish
-the current iteration, checkpoint and return cleanly; :func:`resume` continues such a run and produces the same
-``trials.csv`` as an uninterrupted run.
+resume the world must draw from the generator handed to :func:`run` (``run_rng(seed)``). SIGINT, SIGTERM and
+SIGHUP finish the current iteration, checkpoint and return cleanly (``RunResult.stop_signal``; a second one stops
+at once); :func:`resume` continues such a run and produces the same ``trials.csv`` as an uninterrupted run.
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ import dataclasses
 import json
 import signal
 import threading
+import zlib
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -27,18 +28,27 @@ from architecture.bootstrap import build_memory
 from architecture.checkpoint import (
     CheckpointConfig,
     CheckpointWriter,
+    ChecksumError,
     load_memory_into,
     read_loop,
     restore_world_and_rng,
+    select_intact_checkpoint,
 )
 from architecture.classifier import ClassifierConfig
 from architecture.config import ConditionConfig, builtin_condition
 from architecture.drives import Drive
-from architecture.errors import ArchitectureConfigError, RunFolderMissingError
+from architecture.errors import (
+    ArchitectureConfigError,
+    ArchitectureError,
+    RunFolderDamagedError,
+    RunFolderExistsError,
+    RunFolderMissingError,
+)
 from architecture.events import IterationRecord, RunObserver, RunStart, TrialRecord
 from architecture.goals import Goal
+from architecture.interrupts import STOP_SIGNALS, Interrupted
 from architecture.nodes import CNode, PNode, Policy
-from architecture.numeric_provenance import record_resume, record_start
+from architecture.numeric_provenance import PROVENANCE_FILE, record_resume, record_start
 from architecture.perceptual_class import PerceptualClassConfig, PerceptualClassStore
 from architecture.run_files import (
     CHECKPOINT_FILE,
@@ -155,6 +165,7 @@ class RunResult:
         ``stop_after_iterations``.
         checkpoint_s: wall time this call spent writing checkpoints.
         training_s: wall time this call spent in training calls of the perceptual classes.
+        stop_signal: the signal that stopped the run (None: not stopped by a signal).
     """
 
     run_dir: Path
@@ -164,6 +175,7 @@ class RunResult:
     interrupted: bool
     checkpoint_s: float = 0.0
     training_s: float = 0.0
+    stop_signal: int | None = None
 
 
 #: Called after every trial end with (trials done, trial target); the CLI draws its progress from it.
@@ -176,13 +188,22 @@ def run_rng(seed: int) -> np.random.Generator:
 
 
 class _StopFlag:
-    """Set by SIGINT/SIGTERM; the loop checks it between iterations."""
+    """Set by a stop signal (SIGINT, SIGTERM, SIGHUP); the loop checks it between iterations.
+
+    A second stop signal while the first is being honoured raises :class:`~architecture.interrupts.Interrupted`
+    at once (the last committed checkpoint stays whole: a checkpoint write is atomic even against a kill)."""
 
     def __init__(self) -> None:
-        self.stop = False
+        self.signum: int | None = None
+
+    @property
+    def stop(self) -> bool:
+        return self.signum is not None
 
     def __call__(self, signum: int, frame: FrameType | None) -> None:
-        self.stop = True
+        if self.signum is not None:
+            raise Interrupted(signum)
+        self.signum = signum
 
 
 @contextmanager
@@ -190,7 +211,7 @@ def _signal_handlers(flag: _StopFlag) -> Iterator[None]:
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    previous = {sig: signal.signal(sig, flag) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, flag) for sig in STOP_SIGNALS}
     try:
         yield
     finally:
@@ -198,29 +219,73 @@ def _signal_handlers(flag: _StopFlag) -> Iterator[None]:
             signal.signal(sig, handler)
 
 
-class _RunFiles:
-    """The append-only files of a run folder, truncated back to a checkpoint on resume."""
+#: The run's append-only files, by the key of their committed length in a checkpoint's loop state.
+_APPENDED = {"trials": (TRIALS_FILE, TRIALS_HEADER), "iterations": (ITERATIONS_FILE, ITERATIONS_HEADER),
+             "events": (EVENTS_FILE, "")}
 
-    def __init__(self, run_dir: Path, rows: dict[str, int] | None) -> None:
-        self.paths = {"trials": run_dir / TRIALS_FILE, "iterations": run_dir / ITERATIONS_FILE,
-                      "events": run_dir / EVENTS_FILE}
-        headers = {"trials": TRIALS_HEADER, "iterations": ITERATIONS_HEADER, "events": ""}
+
+def check_run_files(run_dir: Path, loop: dict[str, Any]) -> None:
+    """Checks that each append-only file of ``run_dir`` starts with the bytes a checkpoint committed.
+
+    ``loop["files"]`` holds each file's committed length and CRC-32 (a checkpoint of an older writer has none:
+    nothing is checked).
+
+    Raises:
+        ChecksumError: a file is missing, shorter than committed (cut short) or its committed bytes changed.
+    """
+    for key, (length, crc) in (loop.get("files") or {}).items():
+        path = run_dir / _APPENDED[key][0]
+        if not path.is_file():
+            raise ChecksumError(f"{path}: missing, the checkpoint committed {length} bytes of it; put the file "
+                                "back, or start the run anew with --overwrite")
+        with path.open("rb") as handle:
+            data = handle.read(length)
+        if len(data) < length:
+            raise ChecksumError(f"{path}: {len(data)} bytes, the checkpoint committed {length} (the file was cut "
+                                "short); put the whole file back, or start the run anew with --overwrite")
+        if zlib.crc32(data) != crc:
+            raise ChecksumError(f"{path}: checksum mismatch of the {length} bytes the checkpoint committed (the "
+                                "file was changed); put the file back, or start the run anew with --overwrite")
+
+
+class _RunFiles:
+    """The append-only files of a run folder, cut back to a checkpoint's committed bytes on resume.
+
+    Each file's length and CRC-32 are kept up to date as lines are written (:meth:`committed`, saved in every
+    checkpoint, checked by :func:`check_run_files` before a resume)."""
+
+    def __init__(self, run_dir: Path, loop: dict[str, Any] | None) -> None:
         self.rows: dict[str, int] = {}
         self.handles = {}
-        for key, path in self.paths.items():
-            if rows is None:
-                path.write_text(headers[key])
-                self.rows[key] = 0
-            else:
-                lines = path.read_text().splitlines(keepends=True) if path.exists() else [headers[key]]
-                keep = rows[key] + (1 if headers[key] else 0)
-                path.write_text("".join(lines[:keep]))
-                self.rows[key] = rows[key]
-            self.handles[key] = path.open("a")
+        self._length: dict[str, int] = {}
+        self._crc: dict[str, int] = {}
+        for key, (name, header) in _APPENDED.items():
+            path = run_dir / name
+            if loop is None:
+                path.write_bytes(header.encode())
+                self.rows[key], self._length[key], self._crc[key] = 0, len(header), zlib.crc32(header.encode())
+            elif loop.get("files"):  # cut back to the committed bytes (checked by check_run_files)
+                length, crc = loop["files"][key]
+                with path.open("r+b") as handle:
+                    handle.truncate(length)
+                self.rows[key], self._length[key], self._crc[key] = loop["rows"][key], length, crc
+            else:  # an older writer's checkpoint: rows only
+                lines = path.read_text().splitlines(keepends=True) if path.exists() else [header]
+                data = "".join(lines[:loop["rows"][key] + (1 if header else 0)]).encode()
+                path.write_bytes(data)
+                self.rows[key], self._length[key], self._crc[key] = loop["rows"][key], len(data), zlib.crc32(data)
+            self.handles[key] = path.open("ab")
 
     def write(self, key: str, line: str) -> None:
-        self.handles[key].write(line)
+        data = line.encode()
+        self.handles[key].write(data)
         self.rows[key] += 1
+        self._length[key] += len(data)
+        self._crc[key] = zlib.crc32(data, self._crc[key])
+
+    def committed(self) -> dict[str, list[int]]:
+        """Each file's length in bytes and CRC-32 so far, for a checkpoint (flush first)."""
+        return {key: [self._length[key], self._crc[key]] for key in self._length}
 
     def flush(self) -> None:
         for handle in self.handles.values():
@@ -229,6 +294,15 @@ class _RunFiles:
     def close(self) -> None:
         for handle in self.handles.values():
             handle.close()
+
+    def abandon(self) -> None:
+        """Closes the files after a failure (a full disk, say), ignoring what their unflushed rows raise: those
+        rows lie after the committed bytes, which a resume cuts back to."""
+        for handle in self.handles.values():
+            try:
+                handle.close()
+            except OSError:
+                pass
 
 
 def _iteration_row(step: StepResult, counts: dict[str, int]) -> str:
@@ -271,7 +345,8 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
 
     def checkpoint() -> None:
         files.flush()
-        writer.save(agent, world, rng, {"rows": dict(files.rows), "stage": int(world.stage)})
+        writer.save(agent, world, rng, {"rows": dict(files.rows), "files": files.committed(),
+                                        "stage": int(world.stage)})
 
     def done_here() -> int:
         return agent.iteration - config.start_iteration
@@ -284,45 +359,53 @@ def _loop(config: RunConfig, agent: Agent, world: WorldLike, rng: np.random.Gene
     training_before = agent.store.bank.train_seconds if isinstance(agent.store, PerceptualClassStore) else 0.0
     if progress is not None:
         progress(agent.trial, config.trials)
-    with _signal_handlers(flag):
-        while not finished():
-            step = agent.step(world)
-            counts = _counts(agent)
-            files.write("iterations", _iteration_row(step, counts))
-            for event in step.events:
-                files.write("events", json.dumps(dataclasses.asdict(event)) + "\n")
-            if observers:
-                record = _record(step, agent, counts)
-                for observer in observers:
-                    observer.on_iteration(record)
-                    for event in step.events:
-                        observer.on_memory_event(event)
-            if step.trial_ended:
-                trial = TrialRecord(step.iteration, step.trial, step.iteration_in_trial, step.finished)
-                files.write("trials", f"{trial.iteration},{trial.trial},{trial.iterations},{int(trial.finished)}\n")
-                for observer in observers:
-                    observer.on_trial_end(trial)
-                if progress is not None:
-                    progress(agent.trial, config.trials)
-                if agent.trial % config.checkpoint_every_trials == 0:
-                    checkpoint()
-            stop_now = config.stop_after_iterations is not None and done_here() >= config.stop_after_iterations
-            if flag.stop or (stop_now and not finished()):
-                interrupted = True
-                break
-    checkpoint()
-    writer.close()
-    (run_dir / MEMORY_SNAPSHOT_FILE).write_text(json.dumps(memory_snapshot(agent.memory, agent.store,
-                                                                           agent.iteration), indent=1))
-    files.close()
-    done = not interrupted and agent.trial >= config.trials
-    if done:
-        (run_dir / DONE_FILE).write_text(f"{done_here()} iterations, {agent.trial} trials\n")
-    for observer in observers:
-        observer.on_run_end()
+    try:
+        with _signal_handlers(flag):
+            while not finished():
+                step = agent.step(world)
+                counts = _counts(agent)
+                files.write("iterations", _iteration_row(step, counts))
+                for event in step.events:
+                    files.write("events", json.dumps(dataclasses.asdict(event)) + "\n")
+                if observers:
+                    record = _record(step, agent, counts)
+                    for observer in observers:
+                        observer.on_iteration(record)
+                        for event in step.events:
+                            observer.on_memory_event(event)
+                if step.trial_ended:
+                    trial = TrialRecord(step.iteration, step.trial, step.iteration_in_trial, step.finished)
+                    files.write("trials",
+                                f"{trial.iteration},{trial.trial},{trial.iterations},{int(trial.finished)}\n")
+                    for observer in observers:
+                        observer.on_trial_end(trial)
+                    if progress is not None:
+                        progress(agent.trial, config.trials)
+                    if agent.trial % config.checkpoint_every_trials == 0:
+                        checkpoint()
+                stop_after = config.stop_after_iterations
+                stop_now = stop_after is not None and done_here() >= stop_after
+                if (flag.stop or stop_now) and not finished():
+                    interrupted = True
+                    break
+            # the end, still under the handlers: a stop signal now is recorded, a second one stops at once
+            checkpoint()
+            writer.close()
+            (run_dir / MEMORY_SNAPSHOT_FILE).write_text(json.dumps(memory_snapshot(agent.memory, agent.store,
+                                                                                   agent.iteration), indent=1))
+            files.close()
+            done = not interrupted and agent.trial >= config.trials
+            if done:
+                (run_dir / DONE_FILE).write_text(f"{done_here()} iterations, {agent.trial} trials\n")
+            for observer in observers:
+                observer.on_run_end()
+    except BaseException:  # a full disk, a second stop signal, ...: the last committed checkpoint stays whole
+        files.abandon()
+        writer.abandon()
+        raise
     training_s = agent.store.bank.train_seconds - training_before if isinstance(agent.store, PerceptualClassStore) \
         else 0.0
-    return RunResult(run_dir, done_here(), agent.trial, done, interrupted, writer.seconds, training_s)
+    return RunResult(run_dir, done_here(), agent.trial, done, interrupted, writer.seconds, training_s, flag.signum)
 
 
 def _continue_from(config: RunConfig, agent: Agent, world: WorldLike) -> RunConfig:
@@ -350,8 +433,49 @@ def _continue_from(config: RunConfig, agent: Agent, world: WorldLike) -> RunConf
     return dataclasses.replace(config, start_iteration=agent.iteration)
 
 
+#: The files a run writes into its folder (``docs/contracts.md``, "Run folder"); ``--overwrite`` deletes these.
+RUN_FOLDER_FILES = (CONFIG_FILE, TRIALS_FILE, ITERATIONS_FILE, EVENTS_FILE, MEMORY_SNAPSHOT_FILE, DONE_FILE,
+                    PROVENANCE_FILE)
+
+
+def holds_run(run_dir: Path) -> bool:
+    """True when ``run_dir`` holds a run worth keeping: a checkpoint (resumable or finished) or ``DONE``.
+
+    A folder a run was started in but killed before its first checkpoint holds nothing to resume and is not one.
+    """
+    return has_checkpoint(run_dir / MEMORY_DIR) or (run_dir / DONE_FILE).is_file() \
+        or (run_dir / MEMORY_DIR).is_dir() and any((run_dir / MEMORY_DIR).glob("checkpoint-*.json"))
+
+
+def _describe_run(run_dir: Path) -> str:
+    """``"finished, 120 trials"`` / ``"stopped at trial 37"`` for the refusal message (best effort)."""
+    try:
+        trials = int(read_loop(run_dir / MEMORY_DIR)["agent"]["trial"])
+    except (ArchitectureError, OSError, ValueError, KeyError, TypeError):
+        return "finished" if (run_dir / DONE_FILE).is_file() else "stopped"
+    return f"finished, {trials} trials" if (run_dir / DONE_FILE).is_file() else f"stopped at trial {trials}"
+
+
+def refuse_existing_run(run_dir: Path) -> None:
+    """Raises :class:`RunFolderExistsError` when ``run_dir`` holds a run (:func:`holds_run`)."""
+    if holds_run(run_dir):
+        raise RunFolderExistsError(
+            f"out={str(run_dir)!r}: already holds a run ({_describe_run(run_dir)}); continue it with "
+            f"--resume {run_dir}, or start it anew with --overwrite (deletes that run's files)")
+
+
+def clear_run_folder(run_dir: Path) -> None:
+    """Deletes the files a run wrote into ``run_dir`` (:data:`RUN_FOLDER_FILES`), nothing else.
+
+    ``memory/`` is left to the new run's checkpoint writer: it writes into the files the old manifest does not
+    name and deletes the old checkpoint's files after its first commit."""
+    for name in RUN_FOLDER_FILES:
+        (run_dir / name).unlink(missing_ok=True)
+
+
 def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = (), *,
-        rng: np.random.Generator | None = None, progress: ProgressCallback | None = None) -> RunResult:
+        rng: np.random.Generator | None = None, progress: ProgressCallback | None = None,
+        overwrite: bool = False) -> RunResult:
     """Runs ``config`` on ``world`` from a fresh (or transferred, ``memory_from``) memory.
 
     A transferred memory continues at its iteration count and curriculum stage (``config.json`` records it as
@@ -363,7 +487,15 @@ def run(config: RunConfig, world: WorldLike, observers: Sequence[RunObserver] = 
         observers: receive copies of every step; they never change the run.
         rng: the run's generator (``run_rng(config.seed)``); made from the seed when omitted.
         progress: called with (trials done, trial target) at the start and after every trial end.
+        overwrite: delete a run already in the run folder (:func:`clear_run_folder`) instead of refusing.
+
+    Raises:
+        RunFolderExistsError: the run folder holds a run (:func:`holds_run`) and ``overwrite`` is off.
     """
+    if overwrite:
+        clear_run_folder(config.run_dir)
+    else:
+        refuse_existing_run(config.run_dir)
     rng = rng if rng is not None else run_rng(config.seed)
     agent = _make_agent(config, rng)
     if config.memory_from:
@@ -405,6 +537,7 @@ def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserve
     if not has_checkpoint(memory):
         raise RunFolderMissingError(f"resume={str(folder)!r}: the run folder has no checkpoint "
                                     f"({MEMORY_DIR}/{CHECKPOINT_FILE}); only a run that was started can be resumed")
+    select_intact_checkpoint(memory, lambda manifest: check_run_files(folder, manifest["loop"]))
     done_trials = int(read_loop(memory)["agent"]["trial"])
     if trials is not None:
         Validator(ArchitectureConfigError).integer("run.trials", trials, max(done_trials, 1))
@@ -418,7 +551,7 @@ def resume(run_dir: str | Path, world: WorldLike, observers: Sequence[RunObserve
     agent = _make_agent(config, rng)
     load_memory_into(agent, memory, with_loop=True)
     restore_world_and_rng(memory, world, rng)
-    files = _RunFiles(folder, read_loop(memory)["rows"])
+    files = _RunFiles(folder, read_loop(memory))
     writer = CheckpointWriter(memory, resume=True, config=CheckpointConfig(fsync=config.checkpoint_fsync))
     return _loop(config, agent, world, rng, files, writer, observers, progress)
 
@@ -435,5 +568,12 @@ def read_run_config(run_dir: str | Path) -> dict[str, Any]:
     path = folder / CONFIG_FILE
     if not path.is_file():
         raise RunFolderMissingError(f"resume={str(folder)!r}: not a run folder (no {CONFIG_FILE})")
-    data: dict[str, Any] = json.loads(path.read_text())
+    try:
+        data = json.loads(path.read_text())
+    except (ValueError, UnicodeDecodeError) as error:  # JSONDecodeError is a ValueError
+        raise RunFolderDamagedError(f"resume={str(folder)!r}: {path} is not valid JSON ({error}); put the "
+                                    "run's config.json back, or start the run anew with --overwrite") from None
+    if not isinstance(data, dict) or not {"seed", "trials", "architecture"} <= set(data):
+        raise RunFolderDamagedError(f"resume={str(folder)!r}: {path} is not a run config (no seed, trials and "
+                                    "architecture); put the run's config.json back")
     return data

@@ -7,6 +7,8 @@ import re
 from pathlib import Path
 from typing import Any
 
+import pytest
+
 from logs import topics
 from logs.types import bag_typestore
 
@@ -62,3 +64,29 @@ def test_layout_names_only_recorded_topics_and_fields() -> None:
     topics_named = {s for s in named if "." not in s}
     assert topics_named <= set(topics.ALL_TOPICS), topics_named - set(topics.ALL_TOPICS)
     assert {topics.ROBOT_DESCRIPTION, topics.SCENE_MARKERS, topics.CAMERA_IMAGE, topics.ROSOUT} <= topics_named
+
+
+def test_layout_draws_the_robot_and_the_scene_once_from_the_embedded_entities() -> None:
+    layout = json.loads(LAYOUT.read_text(encoding="utf-8"))
+    panel = layout["configById"]["3D!emdb3d"]
+    visible = {name for name, setting in panel["topics"].items() if setting["visible"]}
+    assert {topics.ROBOT_MODEL, topics.SCENE_ENTITIES} <= visible
+    # the URDF and the markers draw the same bodies: off by default, and the URDF declared once (no URDF layer)
+    assert not visible & {topics.ROBOT_DESCRIPTION, topics.SCENE_MARKERS}
+    assert [k for k, layer in panel["layers"].items() if layer["layerId"] == "foxglove.Urdf"] == []
+    assert _strings(panel).count(topics.ROBOT_DESCRIPTION) == 1
+
+
+@pytest.mark.parametrize("name", ["emdb_twin.rviz", "emdb_twin_ros1.rviz"])
+def test_rviz_configs_show_recorded_topics_in_the_world_frame(name: str) -> None:
+    from ruamel.yaml import YAML
+
+    config = YAML(typ="safe").load((LAYOUT.parents[1] / "rviz" / name).read_text(encoding="utf-8"))
+    manager = config["Visualization Manager"]
+    assert manager["Global Options"]["Fixed Frame"] == "world"
+    kinds = {display["Class"].split("/")[1] for display in manager["Displays"]}
+    assert kinds == {"Grid", "RobotModel", "TF", "MarkerArray", "Image"}
+    named = {s for s in _strings(manager["Displays"]) if s.startswith("/")}
+    # the Image display subscribes to the base topic through the compressed transport
+    assert named == {topics.ROBOT_DESCRIPTION, topics.SCENE_MARKERS, topics.CAMERA_IMAGE.removesuffix("/compressed")} \
+        - ({topics.ROBOT_DESCRIPTION} if name.endswith("ros1.rviz") else set())

@@ -30,7 +30,7 @@ def test_a_run_presents_the_credentials_the_server_demands(tmp_path: Path) -> No
         with pytest.raises(DriverTimeout, match=served.endpoint):
             ZenohDriver(ZenohDriverConfig(endpoint=served.endpoint)).connect(timeout_s=2.0)
         robot = ["--robot", f"zenoh:{served.endpoint}"]
-        assert main([*RUN, "--out", str(tmp_path / "refused"), *robot, "--robot-credentials", str(wrong)]) == 3
+        assert main([*RUN, "--out", str(tmp_path / "refused"), *robot, "--robot-credentials", str(wrong)]) == 1
         assert main([*RUN, "--out", str(tmp_path / "run"), *robot, "--robot-credentials", str(mine)]) == 0
     assert len((tmp_path / "run" / "iterations.csv").read_text().splitlines()) == 2 + 1
 
