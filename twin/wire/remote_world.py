@@ -67,7 +67,15 @@ class SceneMirror:
 
 
 class WireBody(ZenohDriver):
-    """The Zenoh driver plus what the embodied world reads of the joints."""
+    """The Zenoh driver plus what the embodied world reads of the joints and the clock."""
+
+    #: The served twin's physics step (the clock in steps for checkpoints), set by :class:`WireWorld`.
+    time_step_s: float = TwinConfig().time_step_s
+
+    @property
+    def step_count(self) -> int:
+        """The robot's clock in the served twin's physics steps."""
+        return round(self.time_s() / self.time_step_s)
 
     def read_joints(self, names: Sequence[str]) -> Array:
         """Measured positions of ``names``."""
@@ -136,6 +144,7 @@ class WireWorld(EmbodiedWorld):
         self.twin_config = twin_config or TwinConfig()
         self.task = FruitShopTask(self.config)
         self.body = WireBody(driver_config)
+        self.body.time_step_s = self.twin_config.time_step_s
         self.body.connect(connect_timeout_s)
         self.driver = self.body  # type: ignore[assignment]  # the parent's methods use only the contract
         self.scene = SceneMirror()  # type: ignore[assignment]
