@@ -122,6 +122,8 @@ class SceneService:
         for side in SIDES:
             if world.driver.held_object(side) in doomed:
                 world.driver.release(side)
+        for name in doomed:
+            world.driver.unpin(name)  # an operator's hand holding it in the air lets go
         if names is None:
             remove_fruits(scene)
             return
