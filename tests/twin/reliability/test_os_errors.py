@@ -144,7 +144,7 @@ def test_inspect_reads_every_chunk_of_a_bag(tmp_path: Path) -> None:
     assert emdb("run", "--condition", "baseline", "--trials", "6", "--out", str(tmp_path / "r"), "--bag", str(bag),
                 "--no-progress").returncode == 0
     assert emdb("inspect", str(bag)).returncode == 0
-    [mcap] = bag.glob("*/*.mcap")
+    [mcap] = bag.glob("*.mcap")  # one bag, its files at the root (logs/bagfolder.py)
     from mcap.reader import make_reader
 
     with mcap.open("rb") as handle:
