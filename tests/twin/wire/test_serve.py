@@ -23,13 +23,6 @@ pytestmark = pytest.mark.slow
 ARM = ("arm_left_1_joint", "arm_left_2_joint", "arm_left_4_joint")
 
 
-@pytest.fixture(scope="module")
-def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
-    server = start_server(tmp_path_factory.mktemp("serve") / "serve.log")
-    yield server
-    server.stop()
-
-
 @pytest.fixture
 def driver(served: Served) -> Iterator[ZenohDriver]:
     made = ZenohDriver(ZenohDriverConfig(endpoint=served.endpoint, reply_timeout_s=5.0))

@@ -16,20 +16,13 @@ from skills.wire import messages as m
 from skills.wire.messages import decode, encode, message_class
 from skills.wire.session import zenoh_config
 from skills.zenoh_driver import ZenohDriver, ZenohDriverConfig
-from tests.twin.wire.served import Served, start_server
+from tests.twin.wire.served import Served
 
 zenoh = pytest.importorskip("zenoh")
 pytestmark = pytest.mark.slow
 
 #: Payloads that are not the key's type: garbage, nothing, a truncated header, a valid CDR of another type.
 BAD_PAYLOADS = (b"\x00\x01\x00\x00garbage", b"", b"\x00\x01", encode(message_class(m.BOOL)(data=True), m.BOOL))
-
-
-@pytest.fixture(scope="module")
-def served(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Served]:
-    server = start_server(tmp_path_factory.mktemp("serve") / "serve.log")
-    yield server
-    server.stop()
 
 
 @pytest.fixture
