@@ -37,7 +37,8 @@ import tempfile
 import threading
 import time
 import traceback
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from multiprocessing.process import BaseProcess
@@ -340,14 +341,25 @@ class _Again:
         self.seen = True
 
 
-def stop_local_workers(workers: Sequence[_Worker], wait_s: float) -> None:
-    """Stops every worker after a stop signal: SIGTERM to each (a running run checkpoints and returns, a worker
-    between runs ends), answers drained so none blocks on its pipe, then at most ``wait_s`` of waiting; a second
-    stop signal, or the time running out, SIGKILLs the rest. Returns when every worker has exited."""
+@contextmanager
+def _watching_for_another_stop() -> Iterator[_Again]:
+    """While stopping: the stop signals only set ``seen`` of the yielded watcher (in the main thread; elsewhere
+    the handlers stay as they are), and the previous handlers come back afterwards."""
     again = _Again()
     previous = {signum: signal.signal(signum, again) for signum in STOP_SIGNALS} \
         if threading.current_thread() is threading.main_thread() else {}
     try:
+        yield again
+    finally:
+        for signum, handler in previous.items():
+            signal.signal(signum, handler)
+
+
+def stop_local_workers(workers: Sequence[_Worker], wait_s: float) -> None:
+    """Stops every worker after a stop signal: SIGTERM to each (a running run checkpoints and returns, a worker
+    between runs ends), answers drained so none blocks on its pipe, then at most ``wait_s`` of waiting; a second
+    stop signal, or the time running out, SIGKILLs the rest. Returns when every worker has exited."""
+    with _watching_for_another_stop() as again:
         LOG.warning("stopping: the running runs write their checkpoints (a second Ctrl-C stops them at once) ...")
         for worker in workers:
             if worker.process.is_alive() and worker.process.pid is not None:
@@ -365,9 +377,6 @@ def stop_local_workers(workers: Sequence[_Worker], wait_s: float) -> None:
         for worker in workers:
             worker.process.join()
             worker.connection.close()
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
 
 
 def _drain(worker: _Worker) -> None:
@@ -501,10 +510,7 @@ def _run_ray(todo: Sequence[Task], function: Callable[[Task], object], config: E
 def _stop_ray_tasks(ray: Any, refs: Sequence[Any], wait_s: float) -> None:
     """Cancels the unfinished tasks (a running run gets a KeyboardInterrupt: it checkpoints and returns) and waits
     at most ``wait_s`` for them; a second stop signal, or the time running out, cancels them by force."""
-    again = _Again()
-    previous = {signum: signal.signal(signum, again) for signum in STOP_SIGNALS} \
-        if threading.current_thread() is threading.main_thread() else {}
-    try:
+    with _watching_for_another_stop() as again:
         LOG.warning("stopping: the running runs write their checkpoints (a second Ctrl-C stops them at once) ...")
         for ref in refs:
             ray.cancel(ref, force=False)
@@ -514,9 +520,6 @@ def _stop_ray_tasks(ray: Any, refs: Sequence[Any], wait_s: float) -> None:
             _, left = ray.wait(left, num_returns=len(left), timeout=0.2)
         for ref in left:
             ray.cancel(ref, force=True)
-    finally:
-        for signum, handler in previous.items():
-            signal.signal(signum, handler)
 
 
 def _ray_error_text(error: BaseException) -> str:
