@@ -17,14 +17,16 @@ from pathlib import Path
 import numpy as np
 
 from twin.experiment.run_folder import read_trials
+from twin.experiment.stats import trial_matrix, window_means
 
 CONDITIONS = ("baseline", "top-down", "full")
 
 
 def final_level(run_dir: Path, first: int = 651, last: int = 750) -> float:
-    """Mean iterations per trial over trials ``first..last`` (1-based, inclusive) of one run."""
+    """Mean iterations per trial over trials ``first..last`` (1-based, inclusive) of one run, as the report
+    computes it (:func:`twin.experiment.stats.window_means`)."""
     iterations, _ = read_trials(run_dir / "trials.csv")
-    return float(np.mean(iterations[first - 1:last]))
+    return float(window_means(trial_matrix([iterations], last), first, last)[0])
 
 
 def main() -> None:

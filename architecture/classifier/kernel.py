@@ -244,7 +244,7 @@ def fit_epochs(params: np.ndarray, m: np.ndarray, v: np.ndarray, step: int, x: n
                 for j in range(n_in):
                     xb[i * n_in + j] = x[source, j]
             padded_rows = -(-rows // TILE_ROWS) * TILE_ROWS
-            row_offsets = _activation_offsets(sizes, padded_rows)
+            row_offsets = act_offsets if padded_rows == padded else _activation_offsets(sizes, padded_rows)
             _forward(params, sizes, offsets, xb, padded_rows, act, row_offsets)
             last = row_offsets[n_layers - 1]
             for i in range(rows):
