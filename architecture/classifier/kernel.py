@@ -257,24 +257,6 @@ def fit_epochs(params: np.ndarray, m: np.ndarray, v: np.ndarray, step: int, x: n
     return step
 
 
-def warm_up() -> None:
-    """Compiles the kernel's entry points (or loads them from numba's disk cache) on scratch arrays.
-
-    A process that starts workers calls this first, so that the workers find the cache written and only load it.
-    """
-    sizes = np.array([2, 2, 1], dtype=np.int64)
-    n_params = 2 * 2 + 2 + 2 * 1 + 1
-    params = np.zeros(n_params, dtype=np.float32)
-    x = np.zeros((2, 2), dtype=np.float32)
-    y = np.array([0.0, 1.0], dtype=np.float32)
-    order = np.array([[0, 1]], dtype=np.int64)
-    fit_epochs(params, params.copy(), params.copy(), 0, x, y, np.ones(2, dtype=np.float32), order, 0, 1, 2, sizes,
-               1e-3, 0.9, 0.999, 1e-7)
-    out = np.empty(2, dtype=np.float32)
-    logits_batch(params, sizes, x.reshape(-1), out)
-    logits_all(params.reshape(1, -1), 1, sizes, x[0], out)
-
-
 @_jit
 def sigmoid(z: np.ndarray, out: np.ndarray) -> None:
     """``out[i] = logistic(float64(z[i]))``, float64, the bits of :func:`architecture.exactmath.logistic`."""
